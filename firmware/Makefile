@@ -19,7 +19,7 @@ else
 endif
 HOSTCC ?= gcc
 WARN := -Wall -Wextra -Werror -Wshadow -Wstrict-prototypes -Wmissing-prototypes
-CFLAGS := -std=c11 $(OPT) $(WARN) $(SANFLAGS) -D_DEFAULT_SOURCE -MMD -MP
+CFLAGS := -std=c11 $(OPT) $(WARN) $(SANFLAGS) -fPIC -D_DEFAULT_SOURCE -MMD -MP
 LDFLAGS := $(SANFLAGS)
 LDLIBS := -lm
 
@@ -34,6 +34,7 @@ include common/rules.mk
 -include vmcu/rules.mk
 -include dspid/rules.mk
 -include fuzz/rules.mk
+-include engine/rules.mk
 
 all: $(PROGRAMS) $(TESTS)
 

@@ -36,7 +36,12 @@ ifneq ($(strip $(PROTO_OBJS)),)
 $(BUILD)/dspid_sim: $(DSPID_OBJS) $(VMCU_OBJS) $(VMCU_BOARD_DSPID_OBJS) $(PROTO_OBJS)
 	$(HOSTCC) $(LDFLAGS) $^ -o $@ $(LDLIBS)
 
-PROGRAMS += $(BUILD)/dspid_sim
+$(BUILD)/nodes/dspid.so: $(DSPID_OBJS) $(VMCU_NODE_OBJS) $(VMCU_BOARD_DSPID_OBJS) $(PROTO_OBJS) \
+                         vmcu/node.map
+	@mkdir -p $(dir $@)
+	$(HOSTCC) $(LDFLAGS) $(VMCU_NODE_LDFLAGS) $(filter %.o,$^) -o $@ $(LDLIBS)
+
+PROGRAMS += $(BUILD)/dspid_sim $(BUILD)/nodes/dspid.so
 endif
 endif
 

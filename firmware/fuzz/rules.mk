@@ -87,6 +87,11 @@ $(BUILD)/dspid_sim_mutant_skip_checksum: $(DSPID_OBJS) $(VMCU_OBJS) $(VMCU_BOARD
                                          $(FUZZ_MUTANT_PROTO_OBJS)
 	$(HOSTCC) $(LDFLAGS) $^ -o $@ $(LDLIBS)
 
-PROGRAMS += $(BUILD)/dspid_sim_mutant_skip_checksum
+$(BUILD)/nodes/dspid_mutant_skip_checksum.so: $(DSPID_OBJS) $(VMCU_NODE_OBJS) \
+        $(VMCU_BOARD_DSPID_OBJS) $(FUZZ_MUTANT_PROTO_OBJS) vmcu/node.map
+	@mkdir -p $(dir $@)
+	$(HOSTCC) $(LDFLAGS) $(VMCU_NODE_LDFLAGS) $(filter %.o,$^) -o $@ $(LDLIBS)
+
+PROGRAMS += $(BUILD)/dspid_sim_mutant_skip_checksum $(BUILD)/nodes/dspid_mutant_skip_checksum.so
 endif
 endif

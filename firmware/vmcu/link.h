@@ -48,4 +48,26 @@ enum {
 /* Take over stdin/stdout and send HELLO; `firmware` names the program. */
 void vmcu_link_start(const char *firmware);
 
+/* ---- the message codec (requests.c), shared by every driver */
+
+/* A little-endian unsigned integer of n bytes. */
+static inline uint64_t vmcu_le(const uint8_t *p, unsigned n)
+{
+    uint64_t v = 0;
+    for (unsigned i = 0; i < n; i++)
+        v |= (uint64_t)p[i] << (8 * i);
+    return v;
+}
+/* Apply one request other than RUN_UNTIL and QUIT (timed inputs, READ_VAR, READ_SFR). */
+void vmcu_link_request(uint8_t type, const uint8_t *payload, size_t len);
+/* Encode the event log as output frames (UART_TX, PIN, PWM, TRAP, HANG) and empty it. */
+void vmcu_link_encode_events(void);
+/* Append an ERROR frame: code, then "what: name" (name may be NULL). */
+void vmcu_link_error(uint8_t code, const char *what, const char *name);
+/* Append a frame with this payload. */
+void vmcu_link_put_frame(uint8_t type, const uint8_t *payload, size_t len);
+/* The output frames so far, and emptying them. */
+const uint8_t *vmcu_link_output(size_t *len);
+void vmcu_link_output_clear(void);
+
 #endif /* VMCU_LINK_H */

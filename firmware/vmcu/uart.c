@@ -180,6 +180,23 @@ int vmcu_uart_send(vmcu_uart_t *u, vmcu_time_t t, const uint8_t *bytes, const ui
     return 0;
 }
 
+int vmcu_uart_wire_byte(vmcu_uart_t *u, vmcu_time_t start, vmcu_time_t done, uint8_t byte,
+                        uint8_t flags, uint32_t baud)
+{
+    if (done < vmcu_now || done < u->wtail || u->wcount + 1 > VMCU_UART_WIRE)
+        return -1;
+    vmcu_wire_byte_t *w = &u->wire[(u->whead + u->wcount) % VMCU_UART_WIRE];
+    w->start = start;
+    w->done = done;
+    w->baud = baud;
+    w->byte = byte;
+    w->flags = flags;
+    u->wcount++;
+    u->wtail = done;
+    schedule(u);
+    return 0;
+}
+
 /* ------------------------------------------------------------------ transmit */
 
 static void tx_start(vmcu_uart_t *u)
@@ -191,7 +208,14 @@ static void tx_start(vmcu_uart_t *u)
     memmove(&u->tx[0], &u->tx[1], (size_t)(u->ntx - 1) * sizeof u->tx[0]);
     u->ntx--;
     u->tsr_busy = 1;
-    u->tsr_done = vmcu_now + frame_bits(u) * bit_cycles(u);
+    unsigned bits = frame_bits(u);
+    u->tsr_done = vmcu_now + bits * bit_cycles(u);
+    if (on_wire_pins(u) && !(vmcu_reg_get(u->mode) & LPBACK)) {
+        vmcu_event_t ev = {.type = VMCU_EV_UART_SHIFT, .a = (uint8_t)u->unit,
+                           .b = (uint8_t)u->tsr, .c = vmcu_reg_get(u->brg), .d = (uint16_t)bits,
+                           .count = (uint32_t)(u->tsr_done - vmcu_now), .t = vmcu_now};
+        vmcu_out(&ev);
+    }
     show(u);
     if (!(s & UTXISEL) || u->ntx == 0)
         vmcu_irq_raise(u->irq_tx);

@@ -268,7 +268,11 @@ enum vmcu_out_type {
     VMCU_EV_PIN,
     VMCU_EV_PWM,
     VMCU_EV_TRAP,
-    VMCU_EV_HANG
+    VMCU_EV_HANG,
+    /* A byte moved to a UART's shift register: it is on the wire from t for `count` cycles
+     * (a = unit, b = byte, c = UxBRG, d = frame bits). Lets a bench engine deliver the byte
+     * to another MCU before it is complete (docs/engine.md); the control link skips it. */
+    VMCU_EV_UART_SHIFT
 };
 
 /* One observable output, time-stamped. */
@@ -357,6 +361,11 @@ struct vmcu_uart;
 /* Queue bytes on the UART's RX wire from t at `baud` (0: the UART's own rate). */
 int vmcu_uart_send(struct vmcu_uart *u, vmcu_time_t t, const uint8_t *bytes,
                    const uint8_t *flags, size_t n, uint32_t baud);
+/* One byte another MCU put on the RX wire during [start, done] at its rate `baud`. The start
+ * may be in the past (the byte was learnt late) as long as done is not; bytes must come in
+ * order. */
+int vmcu_uart_wire_byte(struct vmcu_uart *u, vmcu_time_t start, vmcu_time_t done, uint8_t byte,
+                        uint8_t flags, uint32_t baud);
 
 /* ------------------------------------------------------------------ device and board */
 

@@ -1,0 +1,98 @@
+/*
+ * The bench engine: several virtual MCUs (nodes) on one virtual clock with their board's
+ * wiring and the components around them (plants, heartbeat, the supervisor emulator),
+ * advanced together in quanta (docs/engine.md). One engine is one process; the harness drives
+ * it over the control link on stdin/stdout (elink.c).
+ */
+#ifndef ENGINE_H
+#define ENGINE_H
+
+#include <stddef.h>
+#include <stdint.h>
+
+#include "bus.h"
+#include "coro.h"
+#include "heartbeat.h"
+#include "host.h"
+#include "nodes.h"
+#include "out.h"
+#include "plant.h"
+
+#define ENGINE_MAX_NODES 8
+#define ENGINE_MAX_BUSES 4
+#define ENGINE_MAX_PLANTS 8
+#define ENGINE_MAX_NETS 16
+#define ENGINE_MAX_CONDS 8
+#define NS_PER_MS 1000000u
+
+/* A digital net: an output pin of one node wired to input pins of others. */
+typedef struct {
+    unsigned src_node;
+    const char *src_name; /* the source's board output name, as in its PIN events */
+    unsigned nsinks;
+    unsigned sink_node[4];
+    void *sink_pin[4];
+} net_t;
+
+enum cond_kind { COND_TXN = 1, COND_PIN = 2, COND_VAR = 3 };
+
+typedef struct {
+    uint8_t kind;
+    uint8_t node, state, op;
+    uint32_t seq;
+    int64_t value;
+    char name[40];
+    int met;
+} cond_t;
+
+enum { SYNC_TIME = 0, SYNC_COND = 1, SYNC_DIED = 2 };
+
+typedef struct engine {
+    uint64_t now;     /* ns: every node has run every event at or before it */
+    uint64_t quantum; /* ns, a divisor of 1 ms */
+    int started;
+    coro_main_t main;
+    engine_node_t nodes[ENGINE_MAX_NODES];
+    unsigned nnodes;
+    bus_t buses[ENGINE_MAX_BUSES];
+    unsigned nbuses;
+    plant_t plants[ENGINE_MAX_PLANTS];
+    unsigned nplants;
+    net_t nets[ENGINE_MAX_NETS];
+    unsigned nnets;
+    heartbeat_t hb;
+    int has_hb;
+    host_t host;
+    int has_host;
+    int observe_plants; /* send a record per plant step */
+    cond_t conds[ENGINE_MAX_CONDS];
+    unsigned nconds;
+    int died;           /* a node died during this run */
+    out_t out;
+} engine_t;
+
+/* Add a node from its object file; its index, or -1 (err filled). */
+int engine_add_node(engine_t *e, const char *name, const char *path, uint32_t fcy, char *err,
+                    size_t errcap);
+/* The largest quantum the bench allows (<= every UART frame, divides 1 ms). */
+uint64_t engine_max_quantum(const engine_t *e);
+/* Power-on: every node's firmware runs up to its first Idle() at t = 0. */
+void engine_start(engine_t *e);
+/* Run to `until` (ns) or until a condition is met, checked at multiples of `check` ns (0:
+ * every quantum). Returns SYNC_TIME, SYNC_COND or SYNC_DIED. */
+int engine_run(engine_t *e, uint64_t until, uint64_t check);
+
+/* ---- used by the components */
+
+/* A note for the harness's log (node 0xFF: the bench). */
+void engine_note(engine_t *e, uint64_t t, unsigned node, const char *fmt, ...)
+    __attribute__((format(printf, 4, 5)));
+/* Record a byte on a bus for the harness. */
+void engine_record_byte(engine_t *e, const bus_t *b, const bus_byte_t *byte, unsigned node);
+/* The host finished a transaction. */
+void engine_txn_done(engine_t *e, const host_txn_t *t, int status, uint64_t done,
+                     const proto_rx_t *reply);
+/* Record a pin the host drove. */
+void engine_record_host_pin(engine_t *e, uint64_t t, unsigned line, int which, int level);
+
+#endif /* ENGINE_H */

@@ -1,0 +1,20 @@
+# firmware/engine: the bench engine (docs/engine.md). Included by firmware/Makefile.
+#
+#   $(BUILD)/engine        several node objects ($(BUILD)/nodes/*.so) on one virtual clock,
+#                          with plants, heartbeat and the supervisor emulator; its control
+#                          link is on stdin/stdout (hil/engine/ drives it)
+#   $(BUILD)/test_engine   C tests of the coroutines, the plant and the heartbeat
+CPPFLAGS_engine := -Iengine -Ivmcu -Icommon -D__dsPIC30F4012__
+
+ENGINE_SRCS := coro nodes plant heartbeat bus host out engine elink
+ENGINE_OBJS := $(ENGINE_SRCS:%=$(BUILD)/obj/engine/%.o)
+ENGINE_TEST_SRCS := $(wildcard engine/tests/*.c)
+ENGINE_TEST_OBJS := $(ENGINE_TEST_SRCS:%.c=$(BUILD)/obj/%.o)
+
+$(BUILD)/engine: $(BUILD)/obj/engine/main.o $(ENGINE_OBJS) $(PROTO_OBJS)
+	$(HOSTCC) $(LDFLAGS) $^ -o $@ $(LDLIBS) -ldl
+
+$(BUILD)/test_engine: $(ENGINE_TEST_OBJS) $(ENGINE_OBJS) $(PROTO_OBJS)
+	$(HOSTCC) $(LDFLAGS) $^ -o $@ $(LDLIBS) -ldl
+
+PROGRAMS += $(BUILD)/engine

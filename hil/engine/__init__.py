@@ -1,0 +1,1 @@
+"""The bench engine client (docs/engine.md)."""

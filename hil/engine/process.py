@@ -1,0 +1,320 @@
+"""The engine process and the one control-link client of the harness (docs/engine.md).
+
+    eng = EngineProcess.spawn()
+    mc1 = eng.add_node("mc1", "dspid")             # build/host/nodes/dspid.so
+    eng.send(link.preset(mc1.index, "cs", 1))
+    eng.start()
+    out, sync = eng.run(5_000_000)                  # records of those 5 ms, then SYNC
+
+Every wait has a timeout (SimTimeout); a process that dies raises SimCrashed with its exit
+status and the tail of its stderr; a rejected request raises SimLinkError.
+"""
+
+from __future__ import annotations
+
+import collections
+import os
+import select
+import signal
+import struct
+import subprocess
+import threading
+import time
+from pathlib import Path
+
+from hil.engine import link
+from hil.engine.link import Decoder, NodeInfo, Outputs, Sync
+
+REPO = Path(__file__).resolve().parents[2]
+DEFAULT_TIMEOUT_S = 30.0
+# Poll briefly for an answer before sleeping in select() (env HIL_SIM_SPIN_US overrides):
+# the engine answers a short run within microseconds, a pipe wake-up costs tens of them.
+SPIN_S = float(os.environ.get("HIL_SIM_SPIN_US", "200")) * 1e-6
+EXIT_CODES = {2: "usage", 3: "trap", 4: "hang"}
+
+
+class SimError(RuntimeError):
+    """Something went wrong with a simulated MCU or the engine."""
+
+
+class SimLinkError(SimError):
+    """The engine or a node rejected a request (unknown name, time in the past, ...)."""
+
+    def __init__(self, code: int, text: str) -> None:
+        super().__init__(f"vmcu rejected a request: {text} (error {code})")
+        self.code = code
+        self.text = text
+
+
+class SimTimeout(SimError):
+    """The engine did not answer in time (a firmware loop without Idle()?)."""
+
+
+class SimCrashed(SimError):
+    """A simulated MCU ended: the engine process crashed, or a node trapped or hung."""
+
+    def __init__(self, status: int, stderr_tail: str, last=None, node: str = "") -> None:
+        if status < 0:
+            how = f"killed by signal {signal.Signals(-status).name}"
+        else:
+            how = f"exit status {status}" + (
+                f" ({EXIT_CODES[status]})" if status in EXIT_CODES else ""
+            )
+        what = f": {last}" if last is not None else ""
+        who = f"{node}: " if node else ""
+        super().__init__(f"{who}vmcu process died, {how}{what}\n--- stderr tail ---\n"
+                         f"{stderr_tail}")
+        self.status = status
+        self.stderr_tail = stderr_tail
+        self.last = last
+        self.node = node
+
+
+def build_dir() -> Path:
+    """Where the engine and the node objects are: $HIL_BUILD, else build/host."""
+    env = os.environ.get("HIL_BUILD")
+    if env:
+        p = Path(env)
+        return p if p.is_absolute() else REPO / p
+    return REPO / "build" / "host"
+
+
+def engine_program() -> Path:
+    """The engine executable."""
+    return build_dir() / "engine"
+
+
+def node_object(firmware: str) -> Path:
+    """The node object of a firmware: "dspid" -> <build>/nodes/dspid.so (a path as is)."""
+    if "/" in firmware or firmware.endswith(".so"):
+        return Path(firmware)
+    return build_dir() / "nodes" / f"{firmware}.so"
+
+
+def built_firmwares() -> list[str]:
+    """Names of the node objects that are built."""
+    d = build_dir() / "nodes"
+    return sorted(p.stem for p in d.glob("*.so")) if d.is_dir() else []
+
+
+class EngineProcess:
+    """One engine process and its control link."""
+
+    def __init__(self, argv: list[str], timeout_s: float = DEFAULT_TIMEOUT_S,
+                 spin_s: float = SPIN_S) -> None:
+        self.argv = argv
+        self.timeout_s = timeout_s
+        self.spin_s = spin_s
+        self.decoder = Decoder()
+        self.nodes: list[NodeInfo] = []
+        self.node_names: list[str] = []
+        self.now_ns = 0
+        self._buf = bytearray()
+        self._pending: list[bytes] = []
+        self._stderr: collections.deque[str] = collections.deque(maxlen=60)
+        self.proc = subprocess.Popen(
+            argv, stdin=subprocess.PIPE, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+            bufsize=0,
+        )
+        self._in = self.proc.stdin.fileno()
+        self._out = self.proc.stdout.fileno()
+        os.set_blocking(self._out, False)
+        self._err_thread = threading.Thread(target=self._pump_stderr, daemon=True)
+        self._err_thread.start()
+        kind, payload = self._next_frame()
+        hello = self.decoder.decode(kind, payload, self.decoder.outputs())
+        if not (isinstance(hello, tuple) and hello[0] == "hello"):
+            raise SimError(f"expected HELLO from {argv[0]}, got frame 0x{kind:02x}")
+        if hello[1] != link.LINK_VERSION:
+            raise SimError(f"engine link version {hello[1]}, this client speaks "
+                           f"{link.LINK_VERSION}")
+
+    @classmethod
+    def spawn(cls, timeout_s: float = DEFAULT_TIMEOUT_S) -> EngineProcess:
+        """Start build/host/engine (or $HIL_BUILD/engine)."""
+        exe = engine_program()
+        if not exe.exists():
+            raise SimError(f"{exe} does not exist: run `make -C firmware` (or set HIL_BUILD)")
+        return cls([str(exe)], timeout_s=timeout_s)
+
+    # ------------------------------------------------------------------ plumbing
+
+    def _pump_stderr(self) -> None:
+        for raw in iter(self.proc.stderr.readline, b""):
+            self._stderr.append(raw.decode(errors="replace").rstrip("\n"))
+
+    def stderr_tail(self) -> str:
+        """The last lines the engine (and its firmwares' vmcus) wrote to stderr."""
+        if self.proc.poll() is not None:
+            self._err_thread.join(timeout=0.5)
+        else:
+            time.sleep(0.01)  # let a report that is being written arrive
+        return "\n".join(self._stderr)
+
+    def died(self) -> SimCrashed:
+        """The SimCrashed of a process that has ended (waits for it)."""
+        try:
+            status = self.proc.wait(timeout=10)
+        except subprocess.TimeoutExpired:
+            self.proc.kill()
+            status = self.proc.wait()
+        return SimCrashed(status, self.stderr_tail())
+
+    def _write(self, data: bytes) -> None:
+        view = memoryview(data)
+        while view:
+            try:
+                n = os.write(self._in, view)
+            except (BrokenPipeError, OSError):
+                raise self.died() from None
+            view = view[n:]
+
+    def _fill(self) -> None:
+        deadline = time.perf_counter() + self.spin_s
+        while True:
+            try:
+                chunk = os.read(self._out, 1 << 20)
+            except BlockingIOError:
+                if time.perf_counter() < deadline:
+                    continue
+                break
+            if not chunk:
+                raise self.died()
+            self._buf += chunk
+            return
+        ready, _, _ = select.select([self._out], [], [], self.timeout_s)
+        if not ready:
+            self.proc.kill()
+            raise SimTimeout(f"no answer from the engine in {self.timeout_s} s "
+                             f"(a firmware loop without Idle()?)\n{self.stderr_tail()}")
+        try:
+            chunk = os.read(self._out, 1 << 20)
+        except BlockingIOError:
+            return
+        if not chunk:
+            raise self.died()
+        self._buf += chunk
+
+    def _next_frame(self) -> tuple[int, bytes]:
+        buf = self._buf
+        while len(buf) < 5:
+            self._fill()
+            buf = self._buf
+        kind, n = struct.unpack_from("<BI", buf)
+        while len(buf) < 5 + n:
+            self._fill()
+            buf = self._buf
+        payload = bytes(buf[5: 5 + n])
+        del buf[: 5 + n]
+        return kind, payload
+
+    # ------------------------------------------------------------------ requests
+
+    def queue(self, frame: bytes) -> None:
+        """Queue a request; it goes out with the next exchange."""
+        self._pending.append(frame)
+
+    def send(self, frame: bytes) -> None:
+        """Queue a request and write everything queued (errors surface at the next read)."""
+        self._pending.append(frame)
+        self.flush()
+
+    def flush(self) -> None:
+        """Write the queued requests."""
+        if self._pending:
+            data = b"".join(self._pending)
+            self._pending.clear()
+            self._write(data)
+
+    def _until(self, kinds: tuple[int, ...], out: Outputs) -> object:
+        """Read frames into `out` until one of `kinds`; its decoded object."""
+        while True:
+            kind, payload = self._next_frame()
+            obj = self.decoder.decode(kind, payload, out)
+            if kind in kinds:
+                return obj
+
+    def exchange(self, frame: bytes, answer: int) -> tuple[object, Outputs]:
+        """Send queued requests and `frame`, read until the frame of type `answer`."""
+        self.queue(frame)
+        self.flush()
+        out = self.decoder.outputs()
+        obj = self._until((answer,), out)
+        return obj, out
+
+    def add_node(self, name: str, firmware: str, fcy_hz: int = 0) -> NodeInfo:
+        """Load a node (before start); its NodeInfo."""
+        path = node_object(firmware)
+        if not path.exists():
+            known = ", ".join(built_firmwares()) or "none"
+            raise SimError(f"{path} is not built (run `make -C firmware`); firmwares built: "
+                           f"{known}")
+        self.queue(link.node(name, str(path), fcy_hz))
+        self.flush()
+        out = self.decoder.outputs()
+        while True:
+            kind, payload = self._next_frame()
+            obj = self.decoder.decode(kind, payload, out)
+            if out.errors:
+                e = out.errors[0]
+                raise SimLinkError(e.code, e.text)
+            if kind == link.NODE_INFO:
+                self.nodes.append(obj)
+                self.node_names.append(name)
+                return obj
+
+    def start(self) -> Outputs:
+        """Power on; the outputs of the firmwares' start-up (up to their first Idle())."""
+        sync, out = self.exchange(link.start(), link.SYNC)
+        self.now_ns = sync.t_ns
+        return self._checked(out, sync)
+
+    def run(self, until_ns: int, check_ns: int = 0,
+            conds: list[bytes] | None = None) -> tuple[Outputs, Sync]:
+        """Run to until_ns (or a condition); the outputs and the SYNC."""
+        sync, out = self.exchange(link.run(until_ns, check_ns, conds), link.SYNC)
+        self.now_ns = sync.t_ns
+        self._checked(out, sync)
+        return out, sync
+
+    def _checked(self, out: Outputs, sync: Sync) -> Outputs:
+        if out.errors:
+            e = out.errors[0]
+            raise SimLinkError(e.code, e.text)
+        for _node, kind, payload in out.node_frames:
+            if kind == 0x8A:  # a node's ERROR answer (v1)
+                raise SimLinkError(payload[0], payload[1:].decode(errors="replace"))
+        return out
+
+    def stats(self) -> list[tuple[int, int, int, int]]:
+        """Per node: events, ISR calls, Idle() calls, SFR accesses."""
+        obj, _ = self.exchange(link.stats(), link.STATS_OUT)
+        return obj
+
+    def close(self) -> int:
+        """QUIT and wait; the exit status (of a crashed engine too)."""
+        if self.proc.poll() is None:
+            try:
+                self._pending.clear()
+                self._write(link.quit_())
+                out = self.decoder.outputs()
+                self._until((link.BYE,), out)
+            except SimError:
+                pass
+            try:
+                self.proc.wait(timeout=10)
+            except subprocess.TimeoutExpired:
+                self.proc.kill()
+        status = self.proc.wait()
+        for f in (self.proc.stdin, self.proc.stdout):
+            try:
+                f.close()
+            except OSError:
+                pass
+        return status
+
+    def kill(self) -> None:
+        """End the process at once (a hung firmware)."""
+        if self.proc.poll() is None:
+            self.proc.kill()
+        self.proc.wait()
