@@ -72,6 +72,16 @@ class Packet:
                 "data",
             )
 
+    @classmethod
+    def trusted(cls, id: int, cmd: int, data: bytes = b"") -> Packet:
+        """A packet from fields a receiver has already checked (byte values, at most MAX_DATA
+        bytes of data): made without checking them again."""
+        p = object.__new__(cls)
+        object.__setattr__(p, "id", id)
+        object.__setattr__(p, "cmd", cmd)
+        object.__setattr__(p, "data", data)
+        return p
+
     @property
     def id_char(self) -> str:
         """The ID as a one-character string."""

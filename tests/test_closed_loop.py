@@ -337,7 +337,7 @@ def test_a_framing_error_at_the_uart_model_is_latched_as_minus_3(rig, mc):
     assert mc.read_status() == 0
 
 
-@pytest.mark.needs("uart_faults")
+@pytest.mark.needs("uart_faults", "irq_hold")
 def test_bytes_arriving_while_the_rx_interrupt_is_held_off_overrun_the_fifo(rig, mc):
     rig.bus.polling = False
     rig.run_ms(20)

@@ -12,13 +12,13 @@ from fuzz_support import MUTANT, sim_exe
 
 from hil.fuzz import campaign
 from hil.fuzz.campaign import Config, run
+from hil.fuzz.drivers import SimDriver
 from hil.fuzz.fault import REGISTRY
 from hil.fuzz.reproducer import load, replay
-from hil.fuzz.targets import SimTarget
 
 
 def _cfg(tmp_path, **kw) -> Config:
-    kw.setdefault("executable", str(sim_exe()))
+    kw.setdefault("firmware", str(sim_exe()))
     return Config(reproducers=tmp_path / "repro", jobs=1, **kw)
 
 
@@ -43,7 +43,7 @@ def test_same_seed_gives_the_same_cases_and_the_same_result(tmp_path):
 
 def test_checksum_skipping_build_is_caught_with_a_minimised_reproducer(tmp_path):
     mutant = sim_exe(MUTANT)
-    result = run(_cfg(tmp_path, cases=40, seed=5, faults=["checksum"], executable=str(mutant),
+    result = run(_cfg(tmp_path, cases=40, seed=5, faults=["checksum"], firmware=str(mutant),
                       max_reproducers=1))
     assert result.failed > 0
     status = [f for f in result.findings if f.signature == "checksum:status"]
@@ -54,27 +54,27 @@ def test_checksum_skipping_build_is_caught_with_a_minimised_reproducer(tmp_path)
     assert injected <= 5 + 63
     from hil.fuzz.fault import GenContext
 
-    ctx = GenContext(rep.node_id, capabilities=SimTarget().capabilities)
-    bad = replay(lambda: SimTarget(rep.node_id, mutant), ctx, rep.cases)
-    good = replay(lambda: SimTarget(rep.node_id, sim_exe()), ctx, rep.cases)
+    ctx = GenContext(rep.node_id, capabilities=SimDriver().capabilities)
+    bad = replay(lambda: SimDriver(rep.node_id, str(mutant)), ctx, rep.cases)
+    good = replay(lambda: SimDriver(rep.node_id, str(sim_exe())), ctx, rep.cases)
     assert bad.matches("oracle", "status")
     assert good.verdict is not None and good.verdict.passed
 
 
-class _KilledOnce(SimTarget):
-    """Sends the sim a SIGSEGV in the middle of the first segment it runs."""
+class _KilledOnce(SimDriver):
+    """Sends the engine a SIGSEGV in the middle of the first segment it runs."""
 
     killed = False
 
     def run(self, seg):
         if not _KilledOnce.killed:
             _KilledOnce.killed = True
-            os.kill(self.mcu.proc.pid, signal.SIGSEGV)
+            os.kill(self.pid, signal.SIGSEGV)
         return super().run(seg)
 
 
 def test_crash_is_recorded_the_sim_restarted_and_the_campaign_finishes(tmp_path, monkeypatch):
-    exe = sim_exe()
+    exe = str(sim_exe())
     monkeypatch.setattr(campaign, "make_target", lambda cfg: _KilledOnce(cfg.node_id, exe))
     _KilledOnce.killed = False
     result = run(_cfg(tmp_path, cases=60, seed=2, minimise=False))

@@ -10,11 +10,11 @@ from hypothesis import HealthCheck, settings
 from hypothesis.stateful import RuleBasedStateMachine, invariant, rule
 
 from hil.fuzz.case import READ, Case, Send
+from hil.fuzz.drivers import SimDriver
 from hil.fuzz.model import CODE, FirmwareModel
 from hil.fuzz.oracle import Judge
 from hil.fuzz.packets import PacketFactory
 from hil.fuzz.schedule import CASE_GAP_NS, Planned, segments
-from hil.fuzz.targets import SimTarget
 
 ID = ord("1")
 F = PacketFactory()
@@ -27,7 +27,7 @@ class PacketLayer(RuleBasedStateMachine):
 
     def __init__(self) -> None:
         super().__init__()
-        self.target = SimTarget(ID, sim_exe())
+        self.target = SimDriver(ID, str(sim_exe()))
         session = self.target.open()
         self.model = FirmwareModel(ID, version=session.version,
                                    heartbeat_phase_ns=session.heartbeat_phase_ns)

@@ -14,17 +14,18 @@ from pathlib import Path
 
 import pytest
 
+from hil.engine.process import engine_program, node_object
 from hil.targets import make_target
 from hil.targets.base import PIN_EVENTS, PLANT, SERIAL
 from hil.targets.pty_sim import PtySimTarget, parse_pin_line
 from hil.targets.rig import Rig
-from hil.targets.sim import DEFAULT_PROGRAM, build_dir
 
 ROOT = Path(__file__).resolve().parent.parent
-SIM = build_dir() / DEFAULT_PROGRAM
+SIM = node_object("dspid")
 
 needs_sim = pytest.mark.skipif(
-    not SIM.exists(), reason=f"{SIM} is not built (make -C firmware)"
+    not (SIM.exists() and engine_program().exists()),
+    reason=f"{SIM} or the engine is not built (make -C firmware)",
 )
 
 

@@ -77,7 +77,7 @@ def test_terminating_hil_sim_also_ends_the_simulated_board():
     proc, board = _start_realtime()
     proc.send_signal(signal.SIGTERM)
     proc.wait(timeout=10)
-    assert _gone(board), "the dspid_sim child outlived `hil sim`"
+    assert _gone(board), "the engine child outlived `hil sim`"
 
 
 def test_closing_the_reader_of_hil_sim_ends_it_and_the_board():
@@ -91,5 +91,5 @@ def test_unknown_firmware_is_refused_listing_the_built_ones(capsys):
     args = _parse(["sim", "nosuch"])
     assert args.func(args) == 2
     err = capsys.readouterr().err
-    assert "nosuch_sim does not exist" in err
+    assert "no firmware 'nosuch' is built" in err
     assert "firmwares built there: " in err and "dspid" in err and "probe" in err

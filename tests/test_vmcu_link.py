@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import pytest
 
+from hil.engine import link as engine_link
 from hil.sim import PinChange, PwmChange, SimLinkError, SimMcu, UartTx, link
 
 FRAME_NS = 173_611  # 10 bits at 57600 baud
@@ -18,9 +19,9 @@ def probe():
 
 
 def test_hello_names_link_version_device_firmware_and_board(probe):
-    assert probe.hello.version == link.LINK_VERSION
+    assert probe.hello.version == engine_link.LINK_VERSION
     assert probe.hello.device == "dsPIC30F4012"
-    assert probe.hello.firmware == "vmcu_probe"
+    assert probe.hello.firmware == "probe"
     assert probe.hello.board == "dspid"
     assert probe.hello.fcy_hz == 29_491_200
 

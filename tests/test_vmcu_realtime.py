@@ -5,15 +5,14 @@ from __future__ import annotations
 import json
 import select
 import subprocess
+import sys
 
 import serial
 
-from hil.sim import executable
-
 
 def test_pty_mode_prints_its_pty_then_echoes_through_it():
-    proc = subprocess.Popen([str(executable("probe")), "--realtime", "--pty"],
-                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    proc = subprocess.Popen([sys.executable, "-m", "hil.cli", "sim", "probe", "--realtime",
+                             "--pty"], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     try:
         ready, _, _ = select.select([proc.stdout], [], [], 20)
         assert ready, "no first line from the real-time sim"

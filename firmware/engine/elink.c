@@ -12,6 +12,7 @@
 #include <time.h>
 #include <unistd.h>
 
+#include "realtime.h"
 #include "vmcu.h"
 
 /* ------------------------------------------------------------------ reading payloads */
@@ -107,6 +108,11 @@ static void error(engine_t *e, uint8_t code, const char *fmt, ...)
 
 static void sync_frame(engine_t *e, int reason)
 {
+    /* Without a record per step, the harness still learns each plant's state at the end. */
+    if (!e->observe_plants)
+        for (unsigned i = 0; i < e->nplants; i++)
+            if (e->plants[i].window > 0)
+                engine_record_plant(e, &e->plants[i]);
     out_flush(&e->out, &wire);
     uint8_t p[10];
     memcpy(p, &e->now, 8);
@@ -721,6 +727,11 @@ int elink_serve(engine_t *e)
             uint8_t type = ibuf[pos];
             const uint8_t *p = ibuf + pos + 5;
             pos += 5 + len;
+            if (type == EQ_REALTIME && e->started && len == 1) {
+                sync_frame(e, SYNC_TIME);
+                flush_wire();
+                return engine_realtime(e, p[0] != 0, stdout);
+            }
             int quit = handle(e, type, p, len);
             if (e->out.frames.len)
                 out_flush(&e->out, &wire);

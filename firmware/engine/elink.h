@@ -37,6 +37,8 @@ enum {
     EQ_PLANT_FAULT = 0x36, /* node u8, kind u8, window i64, windows i64, value f64 */
     EQ_PLANT_QUERY = 0x37, /* node u8, window i64 -> PLANT_INFO */
     EQ_STATS = 0x38,
+    EQ_REALTIME = 0x39,  /* pty u8: answer SYNC, then leave the link for real-time mode
+                            (JSON lines on stdout, realtime.c) */
     EQ_QUIT = 0x3F
 };
 

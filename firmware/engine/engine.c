@@ -302,19 +302,23 @@ static void step_plants(engine_t *e, uint64_t B)
             pl->last_code = code;
             n->api->analog(pl->adc_channel, B, (int32_t)nearbyint(pl->volts * 1e6));
         }
-        if (e->observe_plants) {
-            out_plant_t r = {.t = B, .node = (uint8_t)pl->node, .hbridge = (uint8_t)hb,
-                             .has_load = (uint8_t)pl->p.has_load_resistance,
-                             .counts = counts, .duty = duty,
-                             .load_ohm = pl->p.load_resistance_ohm, .w = pl->s.w,
-                             .position_counts = pl->s.position_counts,
-                             .current_a = pl->s.current_a,
-                             .mean_current_a = pl->s.mean_current_a,
-                             .voltage_v = pl->s.voltage_v, .volts = pl->volts,
-                             .counts_in = pl->counts_in, .counts_out = pl->counts_out};
-            out_put(&e->out.plant, &r, sizeof r);
-        }
+        pl->stepped_at = B;
+        if (e->observe_plants)
+            engine_record_plant(e, pl);
     }
+}
+
+void engine_record_plant(engine_t *e, const plant_t *pl)
+{
+    out_plant_t r = {.t = pl->stepped_at, .node = (uint8_t)pl->node,
+                     .hbridge = (uint8_t)pl->hbridge,
+                     .has_load = (uint8_t)pl->p.has_load_resistance, .counts = pl->counts,
+                     .duty = pl->duty, .load_ohm = pl->p.load_resistance_ohm, .w = pl->s.w,
+                     .position_counts = pl->s.position_counts, .current_a = pl->s.current_a,
+                     .mean_current_a = pl->s.mean_current_a, .voltage_v = pl->s.voltage_v,
+                     .volts = pl->volts, .counts_in = pl->counts_in,
+                     .counts_out = pl->counts_out};
+    out_put(&e->out.plant, &r, sizeof r);
 }
 
 static void step_heartbeat(engine_t *e, uint64_t E)

@@ -92,6 +92,8 @@ void engine_record_byte(engine_t *e, const bus_t *b, const bus_byte_t *byte, uns
 /* The host finished a transaction. */
 void engine_txn_done(engine_t *e, const host_txn_t *t, int status, uint64_t done,
                      const proto_rx_t *reply);
+/* Record a plant's last step (its inputs and the state after it). */
+void engine_record_plant(engine_t *e, const plant_t *pl);
 /* Record a pin the host drove. */
 void engine_record_host_pin(engine_t *e, uint64_t t, unsigned line, int which, int level);
 

@@ -168,11 +168,20 @@ static void complete(engine_t *e, host_t *h, int status, uint64_t t, const proto
     h->ready_at = max64(h->ready_at, eff);
 }
 
+/* The reply timeout is counted by the supervisor's 1 ms tick: the first tick strictly after
+ * the request's end plus the timeout (hil/emulators/supervisor_bus.py decides the same at the
+ * end of its 1 ms windows). */
+static uint64_t deadline_of(const host_txn_t *t)
+{
+    uint64_t d = t->end + (uint64_t)t->timeout_ms * NS_PER_MS;
+    return (d / NS_PER_MS + 1) * NS_PER_MS;
+}
+
 static void timeouts_before(engine_t *e, host_t *h, uint64_t t, int inclusive)
 {
     if (!h->has_current)
         return;
-    uint64_t deadline = h->current.end + (uint64_t)h->current.timeout_ms * NS_PER_MS;
+    uint64_t deadline = deadline_of(&h->current);
     if (deadline < t || (inclusive && deadline == t))
         complete(e, h, TXN_TIMEOUT, deadline, NULL);
 }

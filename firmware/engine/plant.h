@@ -72,6 +72,7 @@ typedef struct plant {
     double volts;
     int64_t history[PLANT_HISTORY]; /* counts_out at the end of window k, k mod size */
     int64_t window;  /* the next window to step */
+    uint64_t stepped_at; /* ns: start of the window last stepped */
 } plant_t;
 
 /* One window: apply the faults due, step the motor, fill counts and volts. Returns the

@@ -6,7 +6,7 @@
 #   $(BUILD)/test_engine   C tests of the coroutines, the plant and the heartbeat
 CPPFLAGS_engine := -Iengine -Ivmcu -Icommon -D__dsPIC30F4012__
 
-ENGINE_SRCS := coro nodes plant heartbeat bus host out engine elink
+ENGINE_SRCS := coro nodes plant heartbeat bus host out engine elink realtime
 ENGINE_OBJS := $(ENGINE_SRCS:%=$(BUILD)/obj/engine/%.o)
 ENGINE_TEST_SRCS := $(wildcard engine/tests/*.c)
 ENGINE_TEST_OBJS := $(ENGINE_TEST_SRCS:%.c=$(BUILD)/obj/%.o)

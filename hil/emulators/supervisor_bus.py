@@ -93,6 +93,7 @@ class Transaction:
     error: str | None = None
     done: bool = False
     raw: bytes | None = None  # bytes sent instead of the packet (corrupt frames on purpose)
+    seq: int = 0  # the engine's number for it (simulated benches)
 
     def payload(self):
         """The reply decoded with the catalogue (None without a reply)."""

@@ -37,6 +37,7 @@ HB = 0x35
 PLANT_FAULT = 0x36
 PLANT_QUERY = 0x37
 STATS = 0x38
+REALTIME = 0x39
 QUIT = 0x3F
 
 # engine -> harness
@@ -245,6 +246,12 @@ def plant_query(node_index: int, window: int) -> bytes:
 def stats() -> bytes:
     """STATS: the nodes' vmcu counters."""
     return frame(STATS)
+
+
+def realtime(pty: bool) -> bytes:
+    """REALTIME: answer SYNC, then run paced to wall time, bus 0's master end on a pty (or
+    not), JSON lines on stdout instead of the link."""
+    return frame(REALTIME, bytes((1 if pty else 0,)))
 
 
 def quit_() -> bytes:

@@ -239,7 +239,7 @@ class EngineProcess:
         self.queue(frame)
         self.flush()
         out = self.decoder.outputs()
-        obj = self._until((answer,), out)
+        obj = self._until((answer, link.ERROR), out)
         return obj, out
 
     def add_node(self, name: str, firmware: str, fcy_hz: int = 0) -> NodeInfo:

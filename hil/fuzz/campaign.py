@@ -20,13 +20,13 @@ from pathlib import Path
 
 from hil.fuzz import board_faults, line_faults, packet_faults  # noqa: F401 - register faults
 from hil.fuzz.case import Case
+from hil.fuzz.drivers import TargetDied, make_driver
 from hil.fuzz.fault import REGISTRY, Fault, GenContext
 from hil.fuzz.model import FirmwareModel
 from hil.fuzz.oracle import Failure, Judge, Verdict
 from hil.fuzz.progress import Progress
 from hil.fuzz.reproducer import REPRODUCERS, minimise, save
 from hil.fuzz.schedule import Planned, generate, segments
-from hil.fuzz.targets import BoardTarget, SimTarget, TargetDied
 
 DEFAULT_BATCH = 2000
 
@@ -42,7 +42,7 @@ class Config:
     node_id: int = ord("1")
     batch: int = DEFAULT_BATCH
     jobs: int = 1
-    executable: str | None = None  # the sim executable (default build/host/dspid_sim)
+    firmware: str | None = None  # the sim's firmware (default dspid; a name or a node .so)
     minimise: bool = True
     reproducers: Path = REPRODUCERS
     max_reproducers: int = 5
@@ -50,11 +50,8 @@ class Config:
 
 
 def make_target(cfg: Config):
-    """The target of a config: 'sim' or a pyserial URL / device path."""
-    if cfg.target == "sim":
-        return SimTarget(cfg.node_id, cfg.executable)
-    url = cfg.target.removeprefix("serial:")
-    return BoardTarget(url, cfg.node_id)
+    """The driver of a config's target: 'sim' or a pyserial URL / device path."""
+    return make_driver(cfg.target, cfg.node_id, cfg.firmware)
 
 
 def select_faults(cfg: Config, capabilities: frozenset[str]) -> tuple[list[Fault], dict[str, str]]:
@@ -124,7 +121,7 @@ def run_batch(cfg: Config, indices: list[int]) -> BatchResult:
                                         [{"check": d.kind, "detail": d.detail}], {}))
             target.close()
             return res
-        board = isinstance(target, BoardTarget)
+        board = target.kind == "serial"
         model = FirmwareModel(cfg.node_id, ctx.line, session.version, session.heartbeat_phase_ns)
         t = session.t0_ns
         planned: list[Planned] = []
@@ -269,7 +266,7 @@ def _reproduce(cfg: Config, result: Result) -> None:
     seen: Counter[str] = Counter()
     probe = make_target(cfg)
     ctx = GenContext(cfg.node_id, capabilities=probe.capabilities)
-    firmware = Path(getattr(probe, "executable", cfg.target)).name
+    firmware = Path(getattr(probe, "firmware", cfg.target)).name.removesuffix(".so")
     for f in result.findings:
         seen[f.signature] += 1
         if seen[f.signature] > 1 or len(seen) > cfg.max_reproducers or not f.case:

@@ -34,7 +34,8 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
                    help="worker processes (default 0: one per core)")
     p.add_argument("--batch", type=positive_int, default=2000,
                    help="cases per fresh firmware process")
-    p.add_argument("--sim", default=None, help="sim executable (default build/host/dspid_sim)")
+    p.add_argument("--firmware", "--sim", dest="firmware", default=None,
+                   help="the sim's firmware: a name (default dspid) or a node object (.so)")
     p.add_argument("--reproducers", type=Path, default=None,
                    help="where minimised reproducers go (default fixtures/fuzz/reproducers)")
     p.add_argument("--no-minimise", action="store_true", help="do not minimise findings")
@@ -48,7 +49,7 @@ def _config(args) -> Config:
     seed: int | str = int(args.seed) if args.seed.lstrip("-").isdigit() else args.seed
     cfg = Config(target=args.target, cases=args.cases, seed=seed,
                  faults=[f for f in args.faults.split(",") if f], node_id=ord(args.id),
-                 batch=args.batch, jobs=args.jobs or default_jobs(), executable=args.sim,
+                 batch=args.batch, jobs=args.jobs or default_jobs(), firmware=args.firmware,
                  minimise=not args.no_minimise, progress=not args.json and sys.stderr.isatty())
     if args.reproducers is not None:
         cfg.reproducers = args.reproducers

@@ -23,17 +23,18 @@ from dataclasses import dataclass, field
 from hil.fuzz.case import Action, Send
 from hil.fuzz.line import LineTiming
 from hil.fuzz.packets import PacketFactory
+from hil.targets.base import ANALOG as ANALOG
+from hil.targets.base import IRQ_HOLD as IRQ_HOLD
+from hil.targets.base import MAIN_STALL as MAIN_STALL
+from hil.targets.base import PINS, UART_FAULTS, VIRTUAL_TIME
 
 MS = 1_000_000
 US = 1_000
 
-# Target capabilities a fault may need.
-UART_MODEL = "uart_model"  # per-byte framing/break flags at the UART
-IRQ_HOLD = "irq_hold"  # hold the U1RX interrupt off for a window
-MAIN_STALL = "main_stall"  # starve the main loop for a window
-HEARTBEAT = "heartbeat"  # the harness drives the 1 ms heartbeat
-ANALOG = "analog"  # the harness drives the current-sense input
-FINE_TIMING = "fine_timing"  # byte gaps placed to the microsecond (virtual time)
+# Target capabilities a fault may need: the targets' own vocabulary (hil/targets/base.py).
+UART_MODEL = UART_FAULTS  # per-byte framing/break flags at the UART
+HEARTBEAT = PINS  # the harness drives the 1 ms heartbeat
+FINE_TIMING = VIRTUAL_TIME  # byte gaps placed to the microsecond
 
 CAPABILITY_REASON = {
     UART_MODEL: "needs per-byte line errors injected at the UART model",

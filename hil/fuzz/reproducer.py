@@ -3,7 +3,7 @@
 A reproducer (fixtures/fuzz/reproducers/*.json) is the failing case plus the cases before it
 that it needs (its history, usually none), as actions:
 
-    {"format": 1, "signature": "checksum:status", "firmware": "dspid_sim_mutant_...",
+    {"format": 1, "signature": "checksum:status", "firmware": "dspid_mutant_...",
      "node_id": "1", "seed": 7, "index": 123, "kind": "oracle",
      "failures": [{"check": "status", "detail": "e returned 0, want -1", "t_ns": ...}],
      "history": [<case>...], "case": <case>}
@@ -24,11 +24,11 @@ from pathlib import Path
 
 from hil.fuzz.case import Case, HeartbeatGap, HoldRx, Send, StallMain, shifted
 from hil.fuzz.ddmin import ddmin
+from hil.fuzz.drivers import TargetDied
 from hil.fuzz.fault import GenContext
 from hil.fuzz.model import Ambiguous, FirmwareModel
 from hil.fuzz.oracle import Judge, Verdict
 from hil.fuzz.schedule import Planned, place, segments
-from hil.fuzz.targets import TargetDied
 
 FORMAT = 1
 REPO = Path(__file__).resolve().parents[2]

@@ -1,4 +1,5 @@
-"""Control-link client of the virtual dsPIC30F (firmware/vmcu, docs/vmcu.md)."""
+"""One simulated MCU in lock-step (a one-node bench on the engine) and the control-link v1
+messages its node speaks (docs/vmcu.md, docs/engine.md)."""
 
 from hil.sim.link import Hang, Hello, PinChange, PwmChange, Trap, UartTx
 from hil.sim.process import (
@@ -8,6 +9,7 @@ from hil.sim.process import (
     SimMcu,
     SimTimeout,
     build_dir,
+    built_firmwares,
     executable,
 )
 
@@ -24,5 +26,6 @@ __all__ = [
     "Trap",
     "UartTx",
     "build_dir",
+    "built_firmwares",
     "executable",
 ]

@@ -3,8 +3,11 @@
     hil sim dspid --realtime --pty    paced to wall time, UART1 on a pty; first stdout line
                                       {"pty": "/dev/pts/N"}, then one JSON line per pin event
     hil sim dspid --realtime          the same without a pty (TX bytes as JSON lines)
-    hil sim dspid --seconds 2         as fast as possible, the board emulated inside the sim,
-                                      every output as a JSON line
+    hil sim dspid --seconds 2         as fast as possible, every output as a JSON line
+
+In every mode the board around the MCU is emulated by the engine (docs/engine.md): the 1 ms
+heartbeat, the supervisor's TX enable and chip select (raised at 1 ms, as a supervisor that
+comes up after its motor controllers) and the plant on the motor output.
 
 hil/cli.py calls add_parser(subparsers); the chosen command runs args.func(args).
 """
@@ -13,27 +16,46 @@ from __future__ import annotations
 
 import argparse
 import json
+import os
+import select
 import signal
-import subprocess
 import sys
 import time
 
+from hil.engine import link
+from hil.engine.bench import Bench, BusSpec, HeartbeatSpec, NodeSpec, PlantSpec, SlaveSpec
+from hil.engine.process import SimCrashed, SimError, built_firmwares, node_object
+from hil.engine.session import BenchSession
 from hil.sim.link import Hang, PinChange, PwmChange, Trap, UartTx
-from hil.sim.process import SimCrashed, SimMcu, executable
+
+ENABLE_AT_NS = 1_000_000  # the supervisor comes up after the motor controllers
 
 
 def add_parser(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParser:
     """Register the `sim` command on the `hil` parser."""
     p = subparsers.add_parser("sim", help="run a firmware on the virtual dsPIC30F",
                               description=__doc__.splitlines()[0])
-    p.add_argument("firmware", help="dspid (build/host/dspid_sim) or probe (vmcu_probe)")
+    p.add_argument("firmware", help="a built firmware: dspid, probe, ... (build/host/nodes/)")
     p.add_argument("--realtime", action="store_true", help="pace virtual time to wall time")
     p.add_argument("--pty", action="store_true", help="with --realtime: UART1 on a pty")
     p.add_argument("--seconds", type=float, default=1.0,
                    help="without --realtime: virtual seconds to run (default 1)")
-    p.add_argument("--seed", type=int, default=1, help="plant noise seed")
+    p.add_argument("--plant", default="rino", help="plant parameters (fixtures/plants/NAME.toml)")
+    p.add_argument("--seed", type=int, default=1, help="heartbeat jitter seed (no jitter: unused)")
     p.set_defaults(func=run)
     return p
+
+
+def board_bench(firmware: str, plant: str = "rino", seed: int = 1) -> Bench:
+    """One MCU on the dsPID board with its surroundings emulated."""
+    name = "mcu"
+    return Bench(
+        name=f"{firmware} on an emulated board",
+        nodes=(NodeSpec(name, firmware),),
+        buses=(BusSpec(slaves=(SlaveSpec(name),)),),
+        heartbeat=HeartbeatSpec(nodes=(name,), seed=seed),
+        plants=(PlantSpec(name, plant),),
+    )
 
 
 def _json(e: object) -> dict:
@@ -51,53 +73,99 @@ def _json(e: object) -> dict:
     return {"event": repr(e)}
 
 
+def _start(args: argparse.Namespace) -> BenchSession:
+    session = BenchSession.start(board_bench(args.firmware, args.plant, args.seed))
+    node = session.node(0)
+    node.set_pin("txen", 1, at=ENABLE_AT_NS)
+    node.set_pin("cs", 1, at=ENABLE_AT_NS)
+    return session
+
+
 def run(args: argparse.Namespace) -> int:
     """Run the sim as asked; returns the exit status."""
-    exe = executable(args.firmware)
+    exe = node_object(args.firmware)
     if not exe.exists():
-        known = sorted(
-            "probe" if p.name == "vmcu_probe" else p.name.removesuffix("_sim")
-            for p in exe.parent.glob("*")
-            if p.name == "vmcu_probe" or (p.name.endswith("_sim") and p.is_file())
-        )
-        print(f"hil sim: {exe} does not exist: run `make -C firmware` (or set HIL_BUILD); "
-              f"firmwares built there: {', '.join(known) or 'none'}", file=sys.stderr)
+        known = ", ".join(built_firmwares()) or "none"
+        print(f"hil sim: {exe} does not exist: no firmware {args.firmware!r} is built; run "
+              f"`make -C firmware` (or set HIL_BUILD); firmwares built there: {known}",
+              file=sys.stderr)
         return 2
     if args.pty and not args.realtime:
         print("hil sim: --pty needs --realtime", file=sys.stderr)
         return 2
+    try:
+        session = _start(args)
+    except SimError as e:
+        print(f"hil sim: {e}", file=sys.stderr)
+        return 2
     if args.realtime:
-        cmd = [str(exe), "--realtime", "--seed", str(args.seed)] + (["--pty"] if args.pty else [])
-        proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, text=True, bufsize=1)
-        # SIGTERM (e.g. from `timeout`) must end the board too, not leave it running.
-        signal.signal(signal.SIGTERM, lambda *_: sys.exit(143))
-        try:
-            for line in proc.stdout:
-                sys.stdout.write(line)
-                sys.stdout.flush()
-        except KeyboardInterrupt:
-            pass
-        finally:
-            if proc.poll() is None:
-                proc.terminate()
-        return proc.wait()
-    mcu = SimMcu([str(exe), "--board-emu", "--seed", str(args.seed)])
+        return _realtime(session, args.pty)
+    return _as_fast_as_possible(session, args.seconds)
+
+
+def _as_fast_as_possible(session: BenchSession, seconds: float) -> int:
+    node = session.node(0)
     t0 = time.perf_counter()
     status = 0
     try:
         step = 10_000_000
-        end = int(args.seconds * 1e9)
-        for e in mcu.events:
+        end = int(seconds * 1e9)
+        for e in node.events:
             print(json.dumps(_json(e)))
-        while mcu.now_ns < end:
-            for e in mcu.run_until(min(end, mcu.now_ns + step)):
+        while session.now_ns < end:
+            out = session.run_until(min(end, session.now_ns + step), keep=False)
+            for e in node.events_of(out):
                 print(json.dumps(_json(e)))
     except SimCrashed as crash:
         print(str(crash), file=sys.stderr)
         status = crash.status if crash.status > 0 else 1
     finally:
         wall = time.perf_counter() - t0
-        if status == 0:
-            mcu.close()
-    print(f"hil sim: {args.seconds:g} s of virtual time in {wall:.3f} s", file=sys.stderr)
+        session.close()
+    print(f"hil sim: {seconds:g} s of virtual time in {wall:.3f} s", file=sys.stderr)
     return status
+
+
+def _realtime(session: BenchSession, pty: bool) -> int:
+    """Hand the engine over to wall time and relay its JSON lines to stdout."""
+    eng = session.engine
+    eng.exchange(link.realtime(pty), link.SYNC)
+    # SIGTERM (e.g. from `timeout`) ends the board too, as SIGINT does: it stops cleanly
+    # (status 0) and is never left running.
+    def stop(*_: object) -> None:
+        raise KeyboardInterrupt
+
+    signal.signal(signal.SIGTERM, stop)
+    fd = eng.proc.stdout.fileno()
+    pending = bytes(eng._buf)
+    eng._buf.clear()
+    try:
+        while True:
+            if pending:
+                sys.stdout.buffer.write(pending)
+                sys.stdout.buffer.flush()
+                pending = b""
+            ready, _, _ = select.select([fd], [], [], 1.0)
+            if not ready:
+                if eng.proc.poll() is not None:
+                    break
+                continue
+            try:
+                pending = os.read(fd, 1 << 16)
+            except BlockingIOError:
+                continue
+            if not pending:
+                break
+    except KeyboardInterrupt:
+        pass
+    except BrokenPipeError:
+        eng.kill()
+        return 1
+    finally:
+        if eng.proc.poll() is None:
+            eng.proc.terminate()
+    try:
+        return eng.proc.wait(timeout=10)
+    except Exception:  # noqa: BLE001 - a board that will not go is killed
+        eng.kill()
+        return 1

@@ -15,17 +15,23 @@ from dataclasses import dataclass, field
 
 NS_PER_MS = 1_000_000
 
-# Capability names. A test marked `needs(...)` is skipped where the target lacks one.
+# Capability names: the one vocabulary of every target, test mark and fault. A test marked
+# `needs(...)` is skipped, and a fault that needs one is skipped, where the target lacks it.
 SERIAL = "serial"  # a byte bus to the motor controller(s)
 PINS = "pins"  # the harness drives chip select, TX enable and heartbeat
 PIN_EVENTS = "pin_events"  # the harness observes LEDs, TX pin and H-bridge
 PLANT = "plant"  # the harness owns the motor plant (encoder, current sense, load steps)
 DEBUG_VARS = "debug_vars"  # firmware variables readable by name
-UART_FAULTS = "uart_faults"  # framing/parity/break and IRQ hold-off at the UART model
-VIRTUAL_TIME = "virtual_time"  # deterministic lock-step time
+UART_FAULTS = "uart_faults"  # framing/parity/break errors on single bytes at the UART model
+IRQ_HOLD = "irq_hold"  # an interrupt held off for a window (a long critical section)
+MAIN_STALL = "main_stall"  # the main loop starved for a window (ISRs still run)
+ANALOG = "analog"  # the harness drives the analog inputs (the current sense AN1) itself
+VIRTUAL_TIME = "virtual_time"  # deterministic time, inputs placed to the nanosecond
 PWM = "pwm"  # PWM duty changes observed
+BENCH = "bench"  # the target runs the bus, plant and heartbeat itself (the engine)
 
-ALL_CAPABILITIES = (SERIAL, PINS, PIN_EVENTS, PLANT, DEBUG_VARS, UART_FAULTS, VIRTUAL_TIME, PWM)
+ALL_CAPABILITIES = (SERIAL, PINS, PIN_EVENTS, PLANT, DEBUG_VARS, UART_FAULTS, IRQ_HOLD,
+                    MAIN_STALL, VIRTUAL_TIME, PWM)
 
 CAPABILITY_HELP = {
     SERIAL: "a serial byte bus to the motor controller",
@@ -33,9 +39,13 @@ CAPABILITY_HELP = {
     PIN_EVENTS: "observing LED, TX-pin and H-bridge pin changes",
     PLANT: "a harness-owned motor plant (encoder, current sense, load steps)",
     DEBUG_VARS: "reading firmware variables by name",
-    UART_FAULTS: "injecting framing/parity/break errors and IRQ hold-off at the UART model",
+    UART_FAULTS: "injecting framing/parity/break errors at the UART model",
+    IRQ_HOLD: "holding an interrupt off for a window (the UART FIFO overruns)",
+    MAIN_STALL: "starving the main loop for a window (the layer-2 queue overflows)",
+    ANALOG: "driving the current-sense input AN1 directly",
     VIRTUAL_TIME: "deterministic virtual time",
     PWM: "observing the PWM duty",
+    BENCH: "a bench that runs its bus, plants and heartbeat itself in virtual time",
 }
 
 

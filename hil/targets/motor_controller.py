@@ -56,7 +56,7 @@ class MotorController:
         """Send a request without a reply and wait until its last byte is on the wire."""
         pkt = payload.packet(to if to is not None else self.id)
         tr = self.rig.bus.submit(pkt)
-        self.rig.run_until(lambda: tr.done, timeout_ms=100, what=f"sending {pkt!r}")
+        self.rig.wait(tr, timeout_ms=100, what=f"sending {pkt!r}")
         # The byte's stop bit must be past before the firmware can act on it.
         self.rig.run_ms(1)
         return tr
@@ -65,7 +65,7 @@ class MotorController:
         """Send a request, wait for the reply and return it decoded; NoReply if none."""
         pkt = payload.packet(self.id)
         tr = self.rig.bus.submit(pkt, mc=self.index, reply=True, timeout_ms=timeout_ms)
-        self.rig.run_until(lambda: tr.done, timeout_ms=300, what=f"asking {pkt!r}")
+        self.rig.wait(tr, timeout_ms=300, what=f"asking {pkt!r}")
         if tr.reply_packet is None:
             raise NoReply(f"{self.name} (id {self.id!r}) did not answer {pkt!r}: {tr.error}")
         return tr.payload()

@@ -14,6 +14,7 @@ import json
 import os
 import shlex
 import subprocess
+import sys
 import threading
 import time
 from collections import deque
@@ -40,17 +41,12 @@ PIN_NAMES = {
 
 
 def default_command() -> list[str]:
-    """How to start the real-time simulator: env HIL_PTY_SIM, else the sim program itself.
-
-    `hil sim dspid --realtime --pty` runs the same program with the same arguments; starting
-    it directly spares a Python interpreter per test.
-    """
+    """How to start the real-time simulator: env HIL_PTY_SIM, else `hil sim dspid --realtime
+    --pty` with this interpreter (the engine in real-time mode behind it)."""
     env = os.environ.get("HIL_PTY_SIM")
     if env:
         return shlex.split(env)
-    from hil.targets.sim import DEFAULT_PROGRAM, build_dir
-
-    return [str(build_dir() / DEFAULT_PROGRAM), "--realtime", "--pty"]
+    return [sys.executable, "-m", "hil.cli", "sim", "dspid", "--realtime", "--pty"]
 
 
 def parse_pin_line(line: str) -> tuple[str, int, int | None] | None:

@@ -1,10 +1,13 @@
-"""The rig: a target with its emulators around it, run in 1 ms windows.
+"""The rig: a target with its emulators around it; the thing tests drive.
 
-Per window the rig asks the supervisor bus what it sends, the plant what the encoder and the
-current sense do, and the heartbeat whether it beats; hands all of it to the target in one
-step; then feeds back what the firmware did (PWM duty, H-bridge, pins, TX bytes). On the
-simulator a window is 1 ms of virtual time in lock-step; on a serial board it is 1 ms of
-wall time and only the bus takes part. The same test code runs on both.
+On the simulator (a target with the `bench` capability) the supervisor bus, the plants and
+the heartbeat run inside the engine, in C and virtual time: the rig hands it requests, pins
+and faults, runs it for a window or until a transaction is done, and digests what came back
+in bulk (docs/engine.md). On a real board (or the pty-backed simulator) the rig runs the
+Python emulators itself in 1 ms windows of wall time: per window it asks the supervisor bus
+what it sends, the plant what the encoder and the current sense do, and the heartbeat
+whether it beats, hands all of it to the target in one step, then feeds back what the
+firmware did. The same test code runs on both.
 
 Its start-up is an explicit state machine, as a labgrid strategy: off -> booted (firmware
 running, waiting for its enable) -> assigned (IDs given under chip select, `A` polled every
@@ -19,8 +22,11 @@ from dataclasses import dataclass, field
 
 from hil.emulators.heartbeat import HEARTBEAT_PIN, Heartbeat
 from hil.emulators.plant_feed import CURRENT_SENSE_CHANNEL, NEUTRAL_DUTY, PlantFeed
-from hil.emulators.supervisor_bus import CHIP_SELECT_PIN, SupervisorBus
+from hil.emulators.supervisor_bus import CHIP_SELECT_PIN, TX_ENABLE_PIN, SupervisorBus
+from hil.sim import link as v1
 from hil.targets.base import (
+    BENCH,
+    IRQ_HOLD,
     NS_PER_MS,
     PIN_EVENTS,
     PINS,
@@ -80,21 +86,32 @@ class Rig:
         if pipeline and not target.has(VIRTUAL_TIME):
             raise ValueError("pipelined windows need a virtual-time target")
         self.target = target
-        self.pipeline = pipeline
+        self.engine = target.has(BENCH)
+        # The engine runs whole windows itself: pipelining 1 ms exchanges has no use there.
+        self.pipeline = pipeline and not self.engine
         self._inflight: int | None = None  # end time of the window still in flight
         self.observers = Observers(observers)
         n = target.mc_count
-        self.bus = SupervisorBus(
-            n,
-            pins=target.has(PINS),
-            pin_events=target.has(PIN_EVENTS),
-            observers=self.observers,
-            reply_timeout_ms=target.reply_timeout_ms,
-        )
-        self.feeds: list[PlantFeed] = (
-            [PlantFeed.from_params(plant) for _ in range(n)] if plant and target.has(PLANT) else []
-        )
-        self.heartbeat = (heartbeat or Heartbeat()) if target.has(PINS) else None
+        if self.engine:
+            target.prepare(plant=plant if target.has(PLANT) else None, heartbeat=heartbeat,
+                           observe_plants=trace or bool(self.observers),
+                           observers=self.observers)
+            self.bus = target.bus
+            self.feeds = list(target.plants)
+            self.heartbeat = target.heartbeat
+        else:
+            self.bus = SupervisorBus(
+                n,
+                pins=target.has(PINS),
+                pin_events=target.has(PIN_EVENTS),
+                observers=self.observers,
+                reply_timeout_ms=target.reply_timeout_ms,
+            )
+            self.feeds: list[PlantFeed] = (
+                [PlantFeed.from_params(plant) for _ in range(n)]
+                if plant and target.has(PLANT) else []
+            )
+            self.heartbeat = (heartbeat or Heartbeat()) if target.has(PINS) else None
         self.mcs = [MotorController(self, i) for i in range(n)]
         self.window = 0  # number of the next window; it spans [window, window + 1) ms
         self.state = "off"
@@ -102,9 +119,11 @@ class Rig:
         # Bounded, so a run of hours keeps its memory: the last LOG_SIZE events of each kind.
         self.pin_log: deque[tuple[int, int, str, int]] = deque(maxlen=LOG_SIZE)
         self.duty = [NEUTRAL_DUTY] * n
-        self.pwm_log: deque[tuple[int, int, float]] = deque(maxlen=LOG_SIZE)
+        self._pwm_log: deque[tuple[int, int, float]] = deque(maxlen=LOG_SIZE)
+        self._pwm_raw: list = []  # engine runs whose PWM records are not unpacked yet
         self.notes: list[tuple[int, int, str]] = []
         self.setpoints = [0] * n
+        self._setpoint_log: list[tuple[int, int, int]] = []  # (t ns, mc, mm/s)
         self.trace = Trace() if trace else None
         if self.trace is not None:
             self.trace.reset(n)
@@ -182,6 +201,10 @@ class Rig:
         """Let `ms` windows pass."""
         if not self.target.is_open:
             self.target.open()
+        if self.engine and not self._extra:
+            if ms > 0:
+                self._engine_run((self.window + ms) * NS_PER_MS)
+            return
         for _ in range(ms):
             self._step()
 
@@ -193,7 +216,23 @@ class Rig:
         while not done():
             if self.window - start >= timeout_ms:
                 raise RigTimeout(f"{what or 'condition'}: not done after {timeout_ms} ms")
-            self._step()
+            if self.engine and not self._extra:
+                self._engine_run((self.window + 1) * NS_PER_MS)
+            else:
+                self._step()
+        return self.window - start
+
+    def wait(self, tr, *, timeout_ms: int, what: str = "") -> int:
+        """Run until transaction `tr` is done (the engine decides when, in virtual time);
+        returns the ms it took; RigTimeout if it is not done in timeout_ms."""
+        if not self.engine or self._extra or tr.done:
+            return self.run_until(lambda: tr.done, timeout_ms=timeout_ms, what=what)
+        start = self.window
+        if not self.target.is_open:
+            self.target.open()
+        self._engine_run((start + timeout_ms) * NS_PER_MS, txn=self.bus.seq_of(tr))
+        if not tr.done:
+            raise RigTimeout(f"{what or 'condition'}: not done after {timeout_ms} ms")
         return self.window - start
 
     def every_window(self, fn: Callable[[int, StepInputs], None]) -> None:
@@ -205,13 +244,13 @@ class Rig:
     def broadcast(self, payload) -> None:
         """Send a request to ID '0' (every controller acts on it)."""
         tr = self.bus.submit(payload.packet("0"))
-        self.run_until(lambda: tr.done, timeout_ms=100, what="broadcast")
+        self.wait(tr, timeout_ms=100, what="broadcast")
         self.run_ms(1)
 
     def send_raw(self, data: bytes) -> None:
         """Put arbitrary bytes on the wire and wait until the firmware has had them."""
         tr = self.bus.send_raw(data)
-        self.run_until(lambda: tr.done, timeout_ms=100, what="raw bytes")
+        self.wait(tr, timeout_ms=100, what="raw bytes")
         self.run_ms(1)
 
     def inject_uart(self, mc: int, data: bytes, flags: tuple[str, ...]) -> None:
@@ -221,18 +260,117 @@ class Rig:
         if len(flags) != len(data):
             raise ValueError("one flag per byte")
         t = max(self.now_ns, self.bus.line_free_ns)
+        if self.engine:
+            if not self.target.is_open:
+                self.target.open()
+            self.target.node(mc).uart_send(bytes(data), [_flag_bits(f) for f in flags], at=t)
+            return
         self._faults.append((mc, t, bytes(data), tuple(flags)))
 
     def hold_irq(self, mc: int, irq: str, t0_ns: int, t1_ns: int) -> None:
         """Hold off a controller's interrupt (e.g. "U1RX") during [t0, t1): a long critical
         section, which lets the UART FIFO overrun."""
-        self.target.require(UART_FAULTS)
+        self.target.require(IRQ_HOLD)
+        if self.engine:
+            if not self.target.is_open:
+                self.target.open()
+            self.target.node(mc).hold_irq(irq, t0_ns, t1_ns)
+            return
         self._holds.append((mc, irq, t0_ns, t1_ns))
 
     def set_speed(self, mc: MotorController, mm_s: int) -> None:
         """Send a setpoint and remember it (for the trace and the plots)."""
         mc.set_speed(mm_s)
         self.setpoints[mc.index] = mm_s
+        self._setpoint_log.append((self.now_ns, mc.index, mm_s))
+
+    # ------------------------------------------------------------------ the engine's runs
+
+    def _engine_run(self, until_ns: int, txn: int | None = None) -> None:
+        try:
+            out = self.target.run(until_ns, txn=txn)
+        finally:
+            self.window = self.target.now_ns // NS_PER_MS
+        self._digest_engine(out)
+
+    def _digest_engine(self, out) -> None:
+        """Take in one engine run: duty, pins, notes, the trace, and the observers (in time
+        order)."""
+        names = [mc.name for mc in self.mcs]
+        last = out.last_pwm()
+        for i, rec in last.items():
+            if 0 <= i < len(self.duty):
+                self.duty[i] = rec.duty
+        if last:
+            self._pwm_raw.append(out)
+        events: list[tuple[int, int, Callable, tuple]] = []
+        obs = self.observers
+        for p in out.pins:
+            level = 1 if p.state in (1, 3) else 0
+            self.pin_levels[(p.node, p.pin)] = level
+            self.pin_log.append((p.t_ns, p.node, p.pin, level))
+            if p.pin == "tx" and p.node < len(self.mcs):
+                self.bus.on_tx_pin(p.node, level)
+            if obs:
+                events.append((p.t_ns, 1, obs.on_pin, (names[p.node], p.pin, level)))
+        for h in out.host_pins:
+            pin = CHIP_SELECT_PIN if h.which == 0 else TX_ENABLE_PIN
+            if obs:
+                events.append((h.t_ns, 0, obs.on_pin, (names[h.line], pin, h.level)))
+        for n in out.notes:
+            i = -1 if n.node is None else n.node
+            self.notes.append((n.t_ns, i, n.text))
+            if obs:
+                events.append((n.t_ns, 3, obs.on_note,
+                               (names[i] if 0 <= i < len(names) else "board", n.text)))
+        if obs:
+            for w in out.pwm:
+                events.append((w.t_ns, 2, obs.on_pwm, (names[w.node], w.duty)))
+        steps = out.plant if (self.trace is not None or obs) else ()
+        for st in steps:
+            t1 = st.t_ns + NS_PER_MS  # the state at the end of the window stepped
+            feed = self.feeds[[f.index for f in self.feeds].index(st.node)]
+            speed = st.w / feed.plant.params.gear_ratio * feed.plant.params.wheel_diameter_mm / 2
+            if self.trace is not None:
+                self._trace_step(t1, st, speed)
+            if obs:
+                events.append((t1, 4, obs.on_plant,
+                               (names[st.node], {"speed_mm_s": speed, "current_a": st.current_a,
+                                                 "position_counts": st.position_counts,
+                                                 "duty": st.duty,
+                                                 "hbridge": float(st.hbridge)})))
+        if obs:
+            for t, kind, payload in self.bus.observed(out):
+                if kind == "note":
+                    events.append((t, 3, obs.on_note, (self.bus.bus_name, payload)))
+                else:
+                    events.append((t, 5, obs.on_bytes, (self.bus.bus_name, kind, payload)))
+            events.sort(key=lambda e: (e[0], e[1]))
+            for t, _k, fn, args in events:
+                fn(t, *args)
+
+    def _trace_step(self, t1: int, st, speed: float) -> None:
+        tr = self.trace
+        i = st.node
+        if i == self.feeds[0].index:
+            tr.t_ms.append(t1 / NS_PER_MS)
+        tr.speed[i].append(speed)
+        tr.current[i].append(st.current_a * 1000.0)
+        tr.duty[i].append(st.duty)
+        sp = 0
+        for t, mc, v in self._setpoint_log:
+            if mc == i and t <= t1:
+                sp = v
+        tr.setpoint[i].append(sp)
+
+    @property
+    def pwm_log(self) -> deque[tuple[int, int, float]]:
+        """Every PWM duty change (time ns, controller, duty), the last LOG_SIZE of them."""
+        for out in self._pwm_raw:
+            for w in out.pwm:
+                self._pwm_log.append((w.t_ns, w.node, w.duty))
+        self._pwm_raw.clear()
+        return self._pwm_log
 
     # ------------------------------------------------------------------ the window
 
@@ -308,7 +446,7 @@ class Rig:
                 self.duty[i] = duty
                 if feeds:
                     feeds[i].duty = duty
-                self.pwm_log.append((t, i, duty))
+                self._pwm_log.append((t, i, duty))
                 if self.observers:
                     self.observers.on_pwm(t, self.mcs[i].name, duty)
         if out.pins:
@@ -384,3 +522,8 @@ class Rig:
             f"{self.target.description}, {len(self.mcs)} controller(s), plant {plant}, "
             f"t = {self.now_ms} ms, state {self.state}"
         )
+
+
+def _flag_bits(name: str) -> int:
+    """A line-fault name ("framing", "parity", "break", "") as the vmcu's byte flag."""
+    return {"": 0, "framing": v1.FRAMING, "parity": v1.PARITY, "break": v1.BREAK}[name]

@@ -106,6 +106,15 @@ class SerialBoardTarget(Target):
 
     # ------------------------------------------------------------------ the port
 
+    def received(self) -> list[tuple[int, bytes]]:
+        """The chunks read since the last call, each with its arrival time (ns since open)."""
+        out = []
+        while self._rx:
+            out.append(self._rx.popleft())
+        if self._failure:
+            raise TargetError(self._failure)
+        return out
+
     def write(self, data: bytes) -> None:
         """Write bytes now; a vanished port is reconnected first (the bytes go after)."""
         for _attempt in range(2):

@@ -1,0 +1,358 @@
+"""A bench running on the engine: the harness's handle on its time and its nodes.
+
+    with BenchSession.start(Bench.single("probe")) as s:
+        mcu = s.node("mcu")
+        mcu.uart_send(b"hi")                # inputs are queued ...
+        s.run_for(5_000_000)                # ... and go out with the next run
+        mcu.uart_bytes(), mcu.read_var("rx_count")
+
+Node inputs are control-link v1 requests (hil/sim/link.py) addressed to one node; node
+outputs come back as the v1 event objects (UartTx, PinChange, PwmChange, Trap, Hang), so a
+test of one MCU reads the same whether it runs alone or on a bench of three.
+"""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+from hil.engine import link
+from hil.engine.bench import Bench, BenchError
+from hil.engine.link import Outputs, Sync
+from hil.engine.process import (
+    DEFAULT_TIMEOUT_S,
+    EngineProcess,
+    SimCrashed,
+    SimError,
+    SimLinkError,
+)
+from hil.plant import PlantParams
+from hil.sim import link as v1
+from hil.sim.link import Hello, PinChange, PwmChange, Trap, UartTx
+
+DEFAULT_BAUD = 57600
+STATE_NAMES = v1.PIN_STATES
+
+
+class NodeHandle:
+    """One node of a running bench: its inputs (queued until the next run) and what it did."""
+
+    def __init__(self, session: BenchSession, index: int, name: str, firmware: str,
+                 info: link.NodeInfo) -> None:
+        self.session = session
+        self.index = index
+        self.name = name
+        self.firmware = firmware
+        self.info = info
+        self._events: list = []
+        self._pins: dict[str, str] = {}
+        self._pending: list[Outputs] = []  # runs whose records are not turned into events yet
+        self.died: SimCrashed | None = None
+
+    def __repr__(self) -> str:
+        return f"<NodeHandle {self.name} ({self.firmware})>"
+
+    @property
+    def hello(self) -> Hello:
+        """Who it is: link version, Fcy, device, firmware, board."""
+        return Hello(link.LINK_VERSION, self.info.fcy_hz, self.info.device, self.firmware,
+                     self.info.board)
+
+    @property
+    def now_ns(self) -> int:
+        """The bench's virtual time."""
+        return self.session.now_ns
+
+    def _at(self, at: int | None) -> int:
+        return self.session.now_ns if at is None else at
+
+    def request(self, v1_frame: bytes) -> None:
+        """Queue a control-link v1 request for this node."""
+        self.session.engine.queue(link.node_request(self.index, v1_frame))
+
+    # ------------------------------------------------------------------ inputs
+
+    def set_pin(self, name: str, level: int, at: int | None = None) -> None:
+        """Drive a board input (heartbeat, txen, cs, or a pin like RB2) from `at` (ns)."""
+        self.request(v1.set_pin(self._at(at), name, level))
+
+    def heartbeat(self, at: int | None = None, width_ns: int = 20_000) -> None:
+        """One heartbeat pulse on INT0."""
+        self.request(v1.pulse(self._at(at), "heartbeat", width_ns))
+
+    def heartbeat_every(self, period_ns: int = 1_000_000, width_ns: int = 20_000,
+                        at: int | None = None) -> None:
+        """From `at`, a heartbeat pulse every period_ns, generated inside the node; period 0
+        stops it at `at` (a later call restarts it)."""
+        self.request(v1.periodic(self._at(at), "heartbeat", period_ns, width_ns))
+
+    def pulse(self, name: str, width_ns: int, at: int | None = None) -> None:
+        """A high pulse on any board input."""
+        self.request(v1.pulse(self._at(at), name, width_ns))
+
+    def encoder_segment(self, counts: int, duration_ns: int, at: int | None = None) -> None:
+        """Encoder motion: counts (4x, signed) spread evenly over duration_ns."""
+        self.request(v1.encoder(self._at(at), counts, duration_ns))
+
+    def adc_volts(self, name: str | int, volts: float, at: int | None = None) -> None:
+        """An analog input: 'AN1' (or 1), 'VREF+', 'VREF-', 'AVDD'."""
+        n = f"AN{name}" if isinstance(name, int) else name
+        self.request(v1.analog(self._at(at), n, volts))
+
+    def uart_send(self, data: bytes, flags: bytes | list[int] | None = None,
+                  at: int | None = None, baud: int = DEFAULT_BAUD) -> None:
+        """Bytes on UART1's RX wire from `at`, back to back at `baud`, with per-byte flags
+        (v1.FRAMING, v1.PARITY, v1.BREAK)."""
+        fl = bytes(flags) if flags is not None else None
+        for i in range(0, len(data), 2048):
+            part = data[i: i + 2048]
+            pf = fl[i: i + 2048] if fl is not None else None
+            self.request(v1.uart_rx(self._at(at), part, pf, baud))
+
+    def hold_irq(self, name: str, t0_ns: int, t1_ns: int) -> None:
+        """Hold the named interrupt ('U1RX' or '_U1RXInterrupt') off during [t0, t1)."""
+        self.request(v1.hold_irq(t0_ns, t1_ns, name))
+
+    def hold_main(self, t0_ns: int, t1_ns: int) -> None:
+        """Stall the firmware's main loop during [t0, t1): ISRs run, Idle() does not return."""
+        self.request(v1.hold_main(t0_ns, t1_ns))
+
+    # ------------------------------------------------------------------ reads
+
+    def _read(self, frame: bytes, answer: int):
+        s = self.session
+        s.check_alive(self)
+        obj, out = s.engine.exchange(link.node_request(self.index, frame), link.NODE_OUT)
+        # The answer frame came with the requests queued before it: errors first.
+        for node, kind, payload in out.node_frames:
+            if node != self.index:
+                continue
+            if kind == v1.ERROR:
+                raise SimLinkError(payload[0], payload[1:].decode(errors="replace"))
+            if kind == answer:
+                return v1.decode(kind, payload)
+        if out.errors:
+            raise SimLinkError(out.errors[0].code, out.errors[0].text)
+        raise SimError(f"{self.name}: no answer to a read")
+
+    def read_var(self, name: str) -> int:
+        """A firmware variable by its debug_vars[] name."""
+        return self._read(v1.read_var(name), v1.VAR)[2]
+
+    def read_sfr(self, name: str) -> int:
+        """A register ('U1STA') or field ('U1STA.OERR') now, without side effects."""
+        return self._read(v1.read_sfr(name), v1.SFR)[2]
+
+    # ------------------------------------------------------------------ outputs
+
+    def uart_bytes(self, since_ns: int = 0) -> bytes:
+        """Every byte this node transmitted (at or after since_ns)."""
+        return bytes(e.byte for e in self.events if isinstance(e, UartTx) and e.t_ns >= since_ns)
+
+    def pwm(self) -> list[PwmChange]:
+        """Every PWM change so far."""
+        return [e for e in self.events if isinstance(e, PwmChange)]
+
+    @property
+    def events(self) -> list:
+        """Every output so far as v1 event objects (UartTx, PinChange, PwmChange, Trap, Hang);
+        a list the caller may clear."""
+        if self._pending:
+            for out in self._pending:
+                self._convert(out)
+            self._pending.clear()
+        return self._events
+
+    @property
+    def pins(self) -> dict[str, str]:
+        """The last state of every observed output pin ("0", "1", "z", "driven")."""
+        self.events  # noqa: B018 - brings the states up to date
+        return self._pins
+
+    def take(self, out: Outputs) -> None:
+        """Keep one exchange's outputs; they become events when someone looks."""
+        self._pending.append(out)
+
+    def events_of(self, out: Outputs) -> list:
+        """This node's events of one exchange (after the earlier ones)."""
+        self.events  # noqa: B018
+        before = len(self._events)
+        self._convert(out)
+        return self._events[before:]
+
+    def _convert(self, out: Outputs) -> None:
+        i = self.index
+        got: list = []
+        for b in out.bytes:
+            if b.node == i:
+                got.append((b.done_ns, 0, UartTx(b.done_ns, 1 if b.bus != link.NO_BUS
+                                                 else b.sender, b.byte)))
+        for p in out.pins:
+            if p.node == i:
+                value = STATE_NAMES[p.state & 3]
+                self._pins[p.pin] = value
+                got.append((p.t_ns, 1, PinChange(p.t_ns, p.pin, value)))
+        for w in out.pwm:
+            if w.node == i:
+                got.append((w.t_ns, 2, PwmChange(w.t_ns, w.channel, w.flags, w.pdc, w.ptper)))
+        for node, kind, payload in out.node_frames:
+            if node == i and kind in (v1.TRAP, v1.HANG):
+                ev = v1.decode(kind, payload)
+                got.append((ev.t_ns, 3, ev))
+        got.sort(key=lambda x: (x[0], x[1]))
+        self._events.extend(g[2] for g in got)
+
+
+class BenchSession:
+    """A bench started on an engine process."""
+
+    def __init__(self, bench: Bench, engine: EngineProcess, nodes: list[NodeHandle],
+                 start: Outputs) -> None:
+        self.bench = bench
+        self.engine = engine
+        self.nodes = nodes
+        self.start_outputs = start
+        self.last_sync: Sync | None = None
+
+    @classmethod
+    def start(cls, bench: Bench, *, timeout_s: float = DEFAULT_TIMEOUT_S,
+              observe_plants: bool = False) -> BenchSession:
+        """Spawn an engine, build the bench on it and power it on."""
+        bench.check()
+        eng = EngineProcess.spawn(timeout_s=timeout_s)
+        try:
+            handles = []
+            for i, spec in enumerate(bench.nodes):
+                info = eng.add_node(spec.name, spec.firmware, spec.fcy_hz)
+                handles.append(NodeHandle(None, i, spec.name, spec.firmware, info))
+            for i, spec in enumerate(bench.nodes):
+                for pin, level in spec.presets.items():
+                    eng.queue(link.preset(i, pin, level))
+            _wire(bench, eng)
+            eng.queue(link.observe(observe_plants))
+            if bench.quantum_ns:
+                eng.queue(link.quantum(bench.quantum_ns))
+            out = eng.start()
+        except BaseException:
+            eng.kill()
+            raise
+        s = cls(bench, eng, handles, out)
+        for h in handles:
+            h.session = s
+            h.take(out)
+        s._died(out, None)
+        return s
+
+    # ------------------------------------------------------------------ time
+
+    @property
+    def now_ns(self) -> int:
+        """Virtual time: every node has run every event at or before it."""
+        return self.engine.now_ns
+
+    def node(self, name: str | int) -> NodeHandle:
+        """A node by name or index."""
+        if isinstance(name, int):
+            return self.nodes[name]
+        for h in self.nodes:
+            if h.name == name:
+                return h
+        raise BenchError(f"no node {name!r} in {self.bench.name}")
+
+    def check_alive(self, node: NodeHandle | None = None) -> None:
+        """Raise the SimCrashed of a node that died earlier."""
+        for h in (node,) if node is not None else self.nodes:
+            if h.died is not None:
+                raise h.died
+
+    def run_until(self, t_ns: int, conds: list[bytes] | None = None, check_ns: int = 0,
+                  *, keep: bool = True) -> Outputs:
+        """Run to t_ns (everything at or before it happens), or until a condition holds at a
+        multiple of check_ns; the outputs (kept for the nodes' event lists unless keep is
+        False). SimCrashed if a node died."""
+        self.check_alive()
+        out, sync = self.engine.run(t_ns, check_ns, conds)
+        self.last_sync = sync
+        if keep:
+            for h in self.nodes:
+                h.take(out)
+        self._died(out, sync)
+        return out
+
+    def run_for(self, dt_ns: int, **kw) -> Outputs:
+        """Run dt_ns more."""
+        return self.run_until(self.now_ns + dt_ns, **kw)
+
+    def _died(self, out: Outputs, sync: Sync | None) -> None:
+        for node, kind, payload in out.node_frames:
+            if kind in (v1.TRAP, v1.HANG):
+                h = self.nodes[node]
+                last = v1.decode(kind, payload)
+                status = 3 if isinstance(last, Trap) else 4
+                h.died = SimCrashed(status, self.engine.stderr_tail(), last, h.name)
+        if sync is None or sync.reason == link.SYNC_DIED:
+            self.check_alive()
+
+    # ------------------------------------------------------------------ end
+
+    def close(self) -> int:
+        """QUIT; the exit status (a node's trap/hang status if one died, for one node)."""
+        status = self.engine.close()
+        dead = [h.died.status for h in self.nodes if h.died is not None]
+        if status == 0 and dead and len(self.nodes) == 1:
+            return dead[0]
+        return status
+
+    def __enter__(self) -> BenchSession:
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.close()
+
+
+def plant_params(spec) -> PlantParams:
+    """The parameters of a PlantSpec, its load resistor applied."""
+    p = PlantParams.load(spec.params)
+    if spec.load_ohms is None:
+        p.load_resistance_ohm = None
+    elif not math.isnan(spec.load_ohms):
+        p.load_resistance_ohm = float(spec.load_ohms)
+    return p
+
+
+def _wire(bench: Bench, eng: EngineProcess) -> None:
+    """Send the bench's wiring and components to the engine."""
+    idx = bench.node_index
+    bus_index = {}
+    for k, b in enumerate(bench.buses):
+        bus_index[b.name] = k
+        master = link.HOST_MASTER if b.master == "host" else idx(b.master)
+        eng.queue(link.bus(b.baud, master, b.master_uart,
+                           [(idx(s.node), s.uart, s.tx_pin) for s in b.slaves]))
+    if bench.host is not None:
+        h = bench.host
+        bus = bench.buses[bus_index[h.bus]]
+        eng.queue(link.host(bus_index[h.bus], reply_timeout_ms=h.reply_timeout_ms,
+                            turnaround_ns=h.turnaround_us * 1000,
+                            guard_ns=h.enable_guard_us * 1000, poll_period_ms=h.poll_period_ms,
+                            lines=[(h.chip_select, h.tx_enable)] * len(bus.slaves)))
+    if bench.heartbeat is not None:
+        hb = bench.heartbeat
+        eng.queue(link.heartbeat(hb.period_us * 1000, hb.width_us * 1000, hb.jitter_ns, hb.seed,
+                                 [(idx(n), hb.pin) for n in hb.nodes]))
+    for p in bench.plants:
+        eng.queue(link.plant(idx(p.node), plant_params(p), pwm_channel=p.pwm_channel,
+                             encoder_channel=p.encoder_channel, adc_channel=p.adc_channel,
+                             hbridge=p.hbridge))
+    for net in bench.nets:
+        src, _, pin = net.source.partition(".")
+        eng.queue(link.net(idx(src), pin, [(idx(n), p) for n, _, p in
+                                           (s.partition(".") for s in net.sinks)]))
+    # Errors in the wiring come back with START.
+
+
+def object_path(firmware: str) -> Path:
+    """Where a firmware's node object is."""
+    from hil.engine.process import node_object
+
+    return node_object(firmware)

@@ -1,0 +1,265 @@
+"""How a campaign drives a target of hil/targets: the simulated dsPID (every fault) or a real
+board on a serial port (only what travels on the wire).
+
+A driver is small: `open()` brings a fresh board up (powered, enabled, ID assigned, status
+clear) and says where virtual time starts; `run(segment)` applies a segment's actions and
+returns what the board did; `close()`. The targets themselves are hil/targets' (`sim` with a
+bench of one bare dsPID, `serial` for a board); what a driver can do is the target's
+capabilities, in the one vocabulary of hil/targets/base.py. A crash or hang of the firmware
+raises TargetDied; the campaign restarts the driver and goes on.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass
+
+from hil.engine.bench import Bench
+from hil.fuzz.case import CurrentSense, HeartbeatGap, HoldRx, Send, StallMain
+from hil.fuzz.model import HEARTBEAT_PERIOD_NS, MS, US
+from hil.fuzz.oracle import Observation
+from hil.fuzz.packets import PacketFactory
+from hil.fuzz.schedule import Segment
+from hil.sim import link as v1
+from hil.targets.base import TargetError
+from protocol import Decoder, PacketEvent
+
+HEARTBEAT_WIDTH_NS = 20 * US
+HEARTBEAT_PHASE_NS = 500 * US  # pulses at 0.5 ms + k ms: away from the case boundaries
+DEFAULT_FIRMWARE = "dspid"
+LEGACY_SIM = {"dspid_sim": "dspid"}  # executable names of reproducers saved before the engine
+
+
+class TargetDied(RuntimeError):
+    """The firmware crashed or hung; `kind` is 'crash' or 'hang'."""
+
+    def __init__(self, kind: str, detail: str, t_ns: int | None = None) -> None:
+        super().__init__(f"{kind}: {detail}")
+        self.kind = kind
+        self.detail = detail
+        self.t_ns = t_ns
+
+
+@dataclass(frozen=True)
+class Session:
+    """A freshly opened target: where the campaign's virtual time starts, the firmware's
+    version string (learnt with `R`, so `R` replies can be checked), the heartbeat phase."""
+
+    t0_ns: int
+    version: bytes | None
+    heartbeat_phase_ns: int
+
+
+def firmware_name(name: str) -> str:
+    """A firmware name, the executable names of older reproducers mapped to node names
+    (dspid_sim -> dspid, dspid_sim_mutant_x -> dspid_mutant_x)."""
+    if "/" in name:
+        return name
+    return LEGACY_SIM.get(name, name.replace("_sim_", "_"))
+
+
+class SimDriver:
+    """The dsPID firmware alone on a bench of the engine (hil/targets/sim.py), one engine
+    process per session; the driver plays the supervisor's heartbeat itself, so that cases
+    can leave gaps in it."""
+
+    kind = "sim"
+
+    def __init__(self, node_id: int = ord("1"), firmware: str | None = None,
+                 timeout_s: float = 20.0) -> None:
+        from hil.targets.sim import SimTarget
+
+        self.node_id = node_id
+        self.firmware = firmware_name(str(firmware or DEFAULT_FIRMWARE))
+        self.timeout_s = timeout_s
+        self.bench = Bench.single(self.firmware, presets={"cs": 1, "txen": 1})
+        self.target = SimTarget(bench=self.bench, timeout_s=timeout_s)
+        self.capabilities = self.target.capabilities
+        self.node = None
+
+    @property
+    def description(self) -> str:
+        """Which firmware, for reports."""
+        return f"sim {self.firmware} on the engine"
+
+    @property
+    def pid(self) -> int | None:
+        """The engine process (tests kill it to check crash handling)."""
+        s = self.target.session
+        return s.engine.proc.pid if s is not None else None
+
+    def _died(self, exc: Exception) -> TargetDied:
+        from hil.engine.process import SimCrashed, SimLinkError, SimTimeout
+
+        cause = exc.__cause__ if isinstance(exc, TargetError) and exc.__cause__ else exc
+        if isinstance(cause, SimLinkError):
+            # the harness asked for something the sim cannot do: a bug here, not a finding
+            raise RuntimeError(f"fuzz harness error: {cause}") from exc
+        if isinstance(cause, SimTimeout):
+            return TargetDied("hang", str(cause).splitlines()[0])
+        if isinstance(cause, SimCrashed):
+            last = cause.last
+            kind = "hang" if isinstance(last, v1.Hang) or cause.status == 4 else "crash"
+            tail = cause.stderr_tail.strip().splitlines()[-8:]
+            return TargetDied(kind, "; ".join([str(cause).splitlines()[0], *tail]),
+                              getattr(last, "t_ns", None))
+        return TargetDied("crash", str(exc))
+
+    def _run(self, until_ns: int):
+        from hil.engine.process import SimError
+
+        try:
+            return self.target.run(until_ns, check_ns=0)
+        except (TargetError, SimError, OSError) as exc:
+            raise self._died(exc) from exc
+
+    def open(self) -> Session:
+        """Start the bench, give the controller its ID, learn its version."""
+        from hil.engine.process import SimError
+
+        try:
+            self.target.open()
+        except (TargetError, SimError, OSError) as exc:
+            raise self._died(exc) from exc
+        node = self.node = self.target.node(0)
+        fac = PacketFactory()
+        t = HEARTBEAT_PHASE_NS
+        warm = 12 * MS
+        while t < warm:
+            node.heartbeat(at=t, width_ns=HEARTBEAT_WIDTH_NS)
+            t += HEARTBEAT_PERIOD_NS
+        startup = ord("9")
+        if self.node_id != startup:
+            node.uart_send(fac.raw(startup, ord("I"), bytes((self.node_id,))), at=1 * MS)
+        node.set_pin("cs", 0, at=3 * MS)
+        node.uart_send(fac.raw(self.node_id, ord("R"), b""), at=4 * MS)
+        node.uart_send(fac.status_read(self.node_id), at=9 * MS)
+        out = self._run(warm)
+        version = None
+        for ev in Decoder().feed(bytes(b.byte for b in out.bytes)):
+            if isinstance(ev, PacketEvent) and ev.cmd == ord("R") and ev.id == self.node_id:
+                version = ev.data
+        if version is None:
+            raise TargetDied("crash", "no reply to R at start-up (ID assignment failed?)")
+        return Session(warm, version, HEARTBEAT_PHASE_NS)
+
+    def run(self, seg: Segment) -> Observation:
+        """Queue the segment's inputs, run to its end, collect the outputs."""
+        node = self.node
+        gaps: list[tuple[int, int]] = []
+        for p in seg.cases:
+            s = p.case.start_ns
+            for a in p.case.actions:
+                if isinstance(a, Send):
+                    node.uart_send(a.data, a.flags or None, at=s + a.t)
+                elif isinstance(a, HoldRx):
+                    node.hold_irq("U1RX", s + a.t, s + a.t1)
+                elif isinstance(a, StallMain):
+                    node.hold_main(s + a.t, s + a.t1)
+                elif isinstance(a, HeartbeatGap):
+                    gaps.append((s + a.t, s + a.t1))
+                elif isinstance(a, CurrentSense):
+                    node.adc_volts("AN1", a.volts, at=s + a.t)
+        self._heartbeats(seg.start_ns, seg.end_ns, gaps)
+        out = self._run(seg.end_ns)
+        obs = Observation()
+        obs.tx = [(b.done_ns, b.byte) for b in out.bytes]
+        names = v1.PIN_STATES
+        obs.pins = [(p.t_ns, p.pin, names[p.state & 3]) for p in out.pins]
+        return obs
+
+    def _heartbeats(self, t0: int, t1: int, gaps: list[tuple[int, int]]) -> None:
+        period = HEARTBEAT_PERIOD_NS
+        k = -((-(t0 - HEARTBEAT_PHASE_NS)) // period)
+        t = k * period + HEARTBEAT_PHASE_NS
+        node = self.node
+        gaps.sort()
+        g = 0
+        while t < t1:
+            while g < len(gaps) and gaps[g][1] <= t:
+                g += 1
+            if not (g < len(gaps) and gaps[g][0] <= t < gaps[g][1]):
+                node.heartbeat(at=t, width_ns=HEARTBEAT_WIDTH_NS)
+            t += period
+
+    def close(self) -> None:
+        """Stop the engine (a dead one too)."""
+        try:
+            self.target.close()
+        except Exception:  # noqa: BLE001 - a dying process must not stop the campaign
+            pass
+        self.node = None
+
+
+class SerialDriver:
+    """A real motor controller behind a pyserial URL (hil/targets/serial_board.py): bytes
+    only, in wall time. Faults that need the UART model, interrupt hold-offs, the heartbeat
+    or the current sense are skipped (with the reason); LED and H-bridge checks need pins and
+    are not made; the status is read over the protocol like everything else."""
+
+    kind = "serial"
+
+    def __init__(self, url: str, node_id: int = ord("1"), baud: int = 57600) -> None:
+        from hil.targets.serial_board import SerialBoardTarget
+
+        self.url = url
+        self.node_id = node_id
+        self.baud = baud
+        self.target = SerialBoardTarget(url, baud=baud)
+        self.capabilities = self.target.capabilities
+        self.firmware = url
+        self.latency_ns = 50 * MS  # USB adapter and host scheduling, on top of line time
+
+    @property
+    def description(self) -> str:
+        """The port, for reports."""
+        return self.target.description
+
+    def open(self) -> Session:
+        """Open the port; time starts now."""
+        try:
+            self.target.open()
+        except TargetError as e:
+            raise TargetDied("crash", str(e)) from e
+        return Session(0, None, 0)
+
+    def run(self, seg: Segment) -> Observation:
+        """Write each send when its time comes (from now), read what arrives until the
+        segment is over plus the board's reply latency. Times in the observation are the
+        segment's own, so the oracle can attribute replies to cases."""
+        obs = Observation()
+        now = self.target.now_ns
+        base = now - seg.start_ns
+        writes = sorted(((p.case.start_ns + a.t, a.data) for p in seg.cases
+                         for a in p.case.actions if isinstance(a, Send)), key=lambda w: w[0])
+        try:
+            for t, data in writes:
+                while self.target.now_ns - base < t:
+                    self._read(obs, base)
+                    left = (t - self.target.now_ns + base) / 1e9
+                    time.sleep(min(0.0005, max(0.0, left)))
+                self.target.write(data)
+            while self.target.now_ns - base < seg.end_ns + self.latency_ns:
+                self._read(obs, base)
+                time.sleep(0.0005)
+        except TargetError as e:
+            raise TargetDied("crash", str(e)) from e
+        self._read(obs, base)
+        # a board answers late: everything read belongs to this segment's (single) case
+        obs.tx = [(min(t, seg.end_ns - 1), b) for t, b in obs.tx]
+        return obs
+
+    def _read(self, obs: Observation, base: int) -> None:
+        for t, chunk in self.target.received():
+            obs.tx.extend((t - base, b) for b in chunk)
+
+    def close(self) -> None:
+        """Close the port."""
+        self.target.close()
+
+
+def make_driver(target: str, node_id: int = ord("1"), firmware: str | None = None):
+    """The driver of a campaign's target: 'sim' or a pyserial URL / device path."""
+    if target == "sim":
+        return SimDriver(node_id, firmware)
+    return SerialDriver(target.removeprefix("serial:"), node_id)
