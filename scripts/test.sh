@@ -27,7 +27,8 @@ make -s -C firmware fuzz-run FUZZ_SECONDS="${FUZZ_SECONDS:-15}"
 echo "== pytest"
 $py -m pytest "$@"
 
-echo "== firmware-on-vmcu tests again, on the ASan+UBSan build"
+echo "== firmware-on-the-engine tests again, on the ASan+UBSan build"
 HIL_BUILD=build/asan $py -m pytest -q tests/test_vmcu_link.py tests/test_vmcu_crash.py \
     tests/test_dspid_startup.py tests/test_dspid_commands.py tests/test_dspid_receive_errors.py \
-    tests/test_dspid_safety.py tests/test_closed_loop.py
+    tests/test_dspid_safety.py tests/test_closed_loop.py tests/test_engine_sync.py \
+    tests/test_engine_plant.py

@@ -1,8 +1,9 @@
 # firmware/dspid: the dsPID motor-controller firmware (dsPIC30F4012), docs/dspid.md.
 #
 #   $(BUILD)/test_dspid   unit tests of the pure modules (no registers), in TESTS
-#   $(BUILD)/dspid_sim    the firmware on the virtual dsPIC30F (once vmcu/rules.mk provides
-#                         VMCU_OBJS and common/rules.mk PROTO_OBJS), in PROGRAMS
+#   $(BUILD)/nodes/dspid.so  the firmware on the virtual dsPIC30F, a node of the bench engine
+#                         (once vmcu/rules.mk provides VMCU_NODE_OBJS and common/rules.mk
+#                         PROTO_OBJS), in PROGRAMS
 #   make -C firmware xc16 the same sources for a real dsPIC30F4012 with Microchip XC16
 #                         (docs/xc16.md), into build/xc16/dspid.hex
 CPPFLAGS_dspid := -Idspid -Icommon -Ivmcu/include -D__dsPIC30F4012__ -Dmain=vmcu_firmware_main
@@ -30,18 +31,15 @@ $(BUILD)/test_dspid: $(DSPID_TEST_OBJS) $(DSPID_LOGIC_OBJS)
 
 TESTS += $(BUILD)/test_dspid
 
-# The host executable needs the virtual dsPIC30F and the protocol library.
-ifneq ($(strip $(VMCU_OBJS)),)
+# The node needs the virtual dsPIC30F and the protocol library.
+ifneq ($(strip $(VMCU_NODE_OBJS)),)
 ifneq ($(strip $(PROTO_OBJS)),)
-$(BUILD)/dspid_sim: $(DSPID_OBJS) $(VMCU_OBJS) $(VMCU_BOARD_DSPID_OBJS) $(PROTO_OBJS)
-	$(HOSTCC) $(LDFLAGS) $^ -o $@ $(LDLIBS)
-
 $(BUILD)/nodes/dspid.so: $(DSPID_OBJS) $(VMCU_NODE_OBJS) $(VMCU_BOARD_DSPID_OBJS) $(PROTO_OBJS) \
                          vmcu/node.map
 	@mkdir -p $(dir $@)
 	$(HOSTCC) $(LDFLAGS) $(VMCU_NODE_LDFLAGS) $(filter %.o,$^) -o $@ $(LDLIBS)
 
-PROGRAMS += $(BUILD)/dspid_sim $(BUILD)/nodes/dspid.so
+PROGRAMS += $(BUILD)/nodes/dspid.so
 endif
 endif
 

@@ -69,8 +69,9 @@ int coro_init(coro_t *c, size_t stack_size, void (*fn)(void *arg), void *arg)
 void coro_resume(coro_main_t *m, coro_t *c)
 {
     if (!c->started) {
-        /* First entry: build the context, enter it once to save its frame, come back. */
-        ucontext_t here, uc;
+        /* First entry: build the context, enter it once to save its frame, come back (by
+         * _longjmp: setcontext, not swapcontext, so nothing is saved here twice). */
+        ucontext_t uc;
         jmp_buf back;
         getcontext(&uc);
         uc.uc_stack.ss_sp = c->stack;
@@ -83,7 +84,7 @@ void coro_resume(coro_main_t *m, coro_t *c)
         c->started = 1;
         if (_setjmp(back) == 0) {
             START_SWITCH(&m->fake_stack, c->stack, c->stack_size);
-            swapcontext(&here, &uc);
+            setcontext(&uc);
         }
         FINISH_SWITCH(m->fake_stack, NULL, NULL);
     }

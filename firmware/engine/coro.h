@@ -1,7 +1,7 @@
 /*
  * Coroutines for the bench engine: each node's firmware runs on a stack of its own and gives
- * control back at its horizon. The first entry uses makecontext(); every switch after that is
- * a _setjmp/_longjmp pair (about 30 ns here, where swapcontext's signal-mask system call costs
+ * control back at its horizon. The first entry uses makecontext() and setcontext(); every
+ * switch after that is a _setjmp/_longjmp pair (about 30 ns here, where swapcontext's signal-mask system call costs
  * over a microsecond). Under AddressSanitizer the switches are announced to it
  * (__sanitizer_start_switch_fiber / __sanitizer_finish_switch_fiber).
  */

@@ -523,14 +523,10 @@ static void req_plant_query(engine_t *e, rd_t *r)
     unsigned node = (unsigned)rd_le(r, 1);
     int64_t window = (int64_t)rd_le(r, 8);
     plant_t *pl = r->bad ? NULL : plant_of(e, node);
-    if (pl == NULL)
-        return;
-    int64_t v;
-    if (plant_counts_out_after(pl, window, &v) != 0) {
+    int64_t v = 0;
+    if (pl != NULL && plant_counts_out_after(pl, window, &v) != 0)
         error(e, EERR_PAST, "PLANT_QUERY: window %lld is not in the history", (long long)window);
-        return;
-    }
-    uint8_t p[17];
+    uint8_t p[17]; /* the answer, after any error */
     p[0] = (uint8_t)node;
     memcpy(p + 1, &window, 8);
     memcpy(p + 9, &v, 8);
@@ -552,6 +548,7 @@ static void start(engine_t *e)
 {
     if (e->nnodes == 0) {
         error(e, EERR_STATE, "START: the bench has no node");
+        sync_frame(e, SYNC_TIME);
         return;
     }
     uint64_t qmax = engine_max_quantum(e);
@@ -561,7 +558,9 @@ static void start(engine_t *e)
         error(e, EERR_MALFORMED, "QUANTUM %llu ns: must divide 1 ms and be at most %llu ns "
                                  "(the shortest UART frame, the host's turnaround)",
               (unsigned long long)e->quantum, (unsigned long long)qmax);
-        e->quantum = qmax;
+        e->quantum = 0;
+        sync_frame(e, SYNC_TIME); /* the answer, after the error: the bench is not started */
+        return;
     }
     engine_start(e);
     sync_frame(e, e->died ? SYNC_DIED : SYNC_TIME);
@@ -578,6 +577,15 @@ static int handle(engine_t *e, uint8_t type, const uint8_t *p, size_t n)
     }
     if (!setup && type != EQ_QUIT && type != EQ_STATS && !e->started) {
         error(e, EERR_STATE, "request 0x%02x: START the bench first", type);
+        /* Requests with an answer still get it (after the error). */
+        if (type == EQ_RUN)
+            sync_frame(e, SYNC_TIME);
+        else if (type == EQ_NODE_REQ && n >= 2 && (p[1] == 0x09 || p[1] == 0x0A))
+            out_frame(&e->out.frames, EL_NODE_OUT, p, 1);
+        else if (type == EQ_PLANT_QUERY) {
+            uint8_t none[17] = {0};
+            out_frame(&e->out.frames, EL_PLANT_INFO, none, sizeof none);
+        }
         return 0;
     }
     switch (type) {
@@ -614,22 +622,24 @@ static int handle(engine_t *e, uint8_t type, const uint8_t *p, size_t n)
     case EQ_NODE_REQ: {
         engine_node_t *nd = node_of(e, &r);
         uint8_t t = (uint8_t)rd_le(&r, 1);
-        if (nd == NULL || r.bad)
-            break;
-        if (nd->dead) {
+        /* A read is always answered with a NODE_OUT (empty after an error). */
+        int read = t == 0x09 || t == 0x0A;
+        size_t alen = 0;
+        const uint8_t *ans = NULL;
+        if (nd != NULL && !r.bad && nd->dead) {
             error(e, EERR_STATE, "%s is dead", nd->name);
-            break;
+        } else if (nd != NULL && !r.bad) {
+            nd->api->request(t, r.p, r.n);
+            ans = nd->api->answers(&alen);
         }
-        nd->api->request(t, r.p, r.n);
-        size_t alen;
-        const uint8_t *ans = nd->api->answers(&alen);
-        if (alen) {
+        if (alen || read) {
             size_t at = out_begin(&e->out.frames, EL_NODE_OUT);
-            uint8_t idx = (uint8_t)nd->index;
+            uint8_t idx = nd != NULL ? (uint8_t)nd->index : 0xFF;
             out_put(&e->out.frames, &idx, 1);
             out_put(&e->out.frames, ans, alen);
             out_end(&e->out.frames, at);
-            nd->api->answers_clear();
+            if (alen)
+                nd->api->answers_clear();
         }
         break;
     }

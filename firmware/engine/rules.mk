@@ -14,7 +14,14 @@ ENGINE_TEST_OBJS := $(ENGINE_TEST_SRCS:%.c=$(BUILD)/obj/%.o)
 $(BUILD)/engine: $(BUILD)/obj/engine/main.o $(ENGINE_OBJS) $(PROTO_OBJS)
 	$(HOSTCC) $(LDFLAGS) $^ -o $@ $(LDLIBS) -ldl
 
-$(BUILD)/test_engine: $(ENGINE_TEST_OBJS) $(ENGINE_OBJS) $(PROTO_OBJS)
+CPPFLAGS_engine_tests := $(CPPFLAGS_engine) -Icommon/tests
+$(BUILD)/obj/engine/tests/%.o: engine/tests/%.c
+	@mkdir -p $(dir $@)
+	$(HOSTCC) $(CFLAGS) $(CPPFLAGS_engine_tests) -c $< -o $@
+
+$(BUILD)/test_engine: $(ENGINE_TEST_OBJS) $(ENGINE_OBJS) $(BUILD)/obj/common/tests/unit_test.o \
+                      $(PROTO_OBJS)
 	$(HOSTCC) $(LDFLAGS) $^ -o $@ $(LDLIBS) -ldl
 
 PROGRAMS += $(BUILD)/engine
+TESTS += $(BUILD)/test_engine

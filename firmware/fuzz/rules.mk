@@ -8,7 +8,7 @@
 #                                          build/fuzz/, plus *_fast (fuzzer only) for exec/s
 #   make -C firmware fuzz-run FUZZ_SECONDS=25   each harness for that long from the corpus
 #   make -C firmware fuzz-long FUZZ_SECONDS=3600 FUZZ_JOBS=2   the long run, several workers
-#   $(BUILD)/dspid_sim_mutant_skip_checksum
+#   $(BUILD)/nodes/dspid_mutant_skip_checksum.so
 #       dsPID with a layer 3 that never reports -1 (fuzz/mutants/): the campaign must catch it.
 CPPFLAGS_fuzz := -Icommon -Ifuzz
 
@@ -79,19 +79,15 @@ fuzz-run fuzz-long: fuzz
 
 # ------------------------------------------------------------------ the mutant firmware
 ifneq ($(strip $(DSPID_OBJS)),)
-ifneq ($(strip $(VMCU_OBJS)),)
+ifneq ($(strip $(VMCU_NODE_OBJS)),)
 FUZZ_MUTANT_PROTO_OBJS := $(filter-out $(BUILD)/obj/common/proto_rx.o,$(PROTO_OBJS)) \
                           $(BUILD)/obj/fuzz/mutants/proto_rx_skip_checksum.o
-
-$(BUILD)/dspid_sim_mutant_skip_checksum: $(DSPID_OBJS) $(VMCU_OBJS) $(VMCU_BOARD_DSPID_OBJS) \
-                                         $(FUZZ_MUTANT_PROTO_OBJS)
-	$(HOSTCC) $(LDFLAGS) $^ -o $@ $(LDLIBS)
 
 $(BUILD)/nodes/dspid_mutant_skip_checksum.so: $(DSPID_OBJS) $(VMCU_NODE_OBJS) \
         $(VMCU_BOARD_DSPID_OBJS) $(FUZZ_MUTANT_PROTO_OBJS) vmcu/node.map
 	@mkdir -p $(dir $@)
 	$(HOSTCC) $(LDFLAGS) $(VMCU_NODE_LDFLAGS) $(filter %.o,$^) -o $@ $(LDLIBS)
 
-PROGRAMS += $(BUILD)/dspid_sim_mutant_skip_checksum $(BUILD)/nodes/dspid_mutant_skip_checksum.so
+PROGRAMS += $(BUILD)/nodes/dspid_mutant_skip_checksum.so
 endif
 endif

@@ -1,7 +1,9 @@
 /*
- * The control link: binary framed messages on stdin (requests) and stdout (outputs),
- * version VMCU_LINK_VERSION. Frame = type (1 byte), payload length (2 bytes, little-endian),
+ * The control link's messages, version VMCU_LINK_VERSION: what a harness asks of one MCU and
+ * what the MCU reports. Frame = type (1 byte), payload length (2 bytes, little-endian),
  * payload; integers little-endian, times in nanoseconds. docs/vmcu.md lists every message.
+ * The bench engine carries them per node inside its own link (docs/engine.md); requests.c
+ * decodes and applies them.
  */
 #ifndef VMCU_LINK_H
 #define VMCU_LINK_H
@@ -11,8 +13,8 @@
 #define VMCU_LINK_VERSION 1
 
 enum {
-    /* harness -> sim */
-    LINK_RUN_UNTIL = 0x01,
+    /* harness -> MCU (0x01 RUN_UNTIL and 0x0B QUIT were the stand-alone process's: the
+     * engine runs time now, with its own RUN and QUIT) */
     LINK_SET_PIN = 0x02,
     LINK_PULSE = 0x03,
     LINK_PERIODIC = 0x04,
@@ -22,11 +24,8 @@ enum {
     LINK_HOLD_IRQ = 0x08,
     LINK_READ_VAR = 0x09,
     LINK_READ_SFR = 0x0A,
-    LINK_QUIT = 0x0B,
     LINK_HOLD_MAIN = 0x0C,
-    /* sim -> harness */
-    LINK_HELLO = 0x81,
-    LINK_SYNC = 0x82,
+    /* MCU -> harness (0x81 HELLO, 0x82 SYNC and 0x8B BYE: the engine's own now) */
     LINK_UART_TX = 0x83,
     LINK_PIN = 0x84,
     LINK_PWM = 0x85,
@@ -34,8 +33,7 @@ enum {
     LINK_HANG = 0x87,
     LINK_VAR = 0x88,
     LINK_SFR = 0x89,
-    LINK_ERROR = 0x8A,
-    LINK_BYE = 0x8B
+    LINK_ERROR = 0x8A
 };
 
 enum {
@@ -44,9 +42,6 @@ enum {
     LINK_ERR_MALFORMED = 3,
     LINK_ERR_FULL = 4      /* an input queue is full */
 };
-
-/* Take over stdin/stdout and send HELLO; `firmware` names the program. */
-void vmcu_link_start(const char *firmware);
 
 /* ---- the message codec (requests.c), shared by every driver */
 
@@ -58,7 +53,7 @@ static inline uint64_t vmcu_le(const uint8_t *p, unsigned n)
         v |= (uint64_t)p[i] << (8 * i);
     return v;
 }
-/* Apply one request other than RUN_UNTIL and QUIT (timed inputs, READ_VAR, READ_SFR). */
+/* Apply one request (a timed input, READ_VAR, READ_SFR). */
 void vmcu_link_request(uint8_t type, const uint8_t *payload, size_t len);
 /* Encode the event log as output frames (UART_TX, PIN, PWM, TRAP, HANG) and empty it. */
 void vmcu_link_encode_events(void);

@@ -230,8 +230,7 @@ static int analog_channel(const char *name)
     return -1;
 }
 
-/* Handle one timed-input or read request (everything but RUN_UNTIL and QUIT, which belong
- * to whoever drives time); answers and errors go to the output buffer. */
+/* Handle one timed-input or read request; answers and errors go to the output buffer. */
 void vmcu_link_request(uint8_t type, const uint8_t *p, size_t n)
 {
     char name[64];

@@ -1,9 +1,12 @@
 # firmware/vmcu: the virtual dsPIC30F (docs/vmcu.md). Included by firmware/Makefile.
 #
-#   VMCU_OBJS               core, peripheral models, control link, real-time mode, main()
+#   VMCU_OBJS               core, peripheral models and the control link's message codec
+#   VMCU_NODE_OBJS          the same plus the node driver: what a firmware links to become a
+#                           node of the bench engine (node_api.h, docs/engine.md)
+#   VMCU_NODE_LDFLAGS       how a node shared object is linked
 #   VMCU_BOARD_DSPID_OBJS   the dsPIC30F4012 device and the dsPID board around it
 #   CPPFLAGS_vmcu           how vmcu sources (and firmware built against it) are compiled
-#   $(BUILD)/vmcu_probe     the probe firmware on the vmcu (Python tests, benchmark)
+#   $(BUILD)/nodes/probe.so the probe firmware as a node (Python tests, benchmark)
 #   $(BUILD)/test_vmcu      C tests of the peripheral models, in TESTS
 #
 # The device header and tables are generated: python firmware/vmcu/tools/gen_device.py
@@ -12,20 +15,17 @@ CPPFLAGS_vmcu := -Ivmcu -Ivmcu/include -Icommon -D__dsPIC30F4012__
 
 VMCU_MODELS := core sfr irq inputs ports encoder timer icap qei adc mcpwm uart extint cnotify
 VMCU_MODEL_OBJS := $(VMCU_MODELS:%=$(BUILD)/obj/vmcu/%.o)
-VMCU_OBJS := $(VMCU_MODEL_OBJS) $(addprefix $(BUILD)/obj/vmcu/,requests.o link.o realtime.o main.o)
+VMCU_OBJS := $(VMCU_MODEL_OBJS) $(BUILD)/obj/vmcu/requests.o
 VMCU_BOARD_DSPID_OBJS := $(addprefix $(BUILD)/obj/vmcu/,dev_30f4012.o dev_30f4012_regs.o \
                          board_dspid.o)
 # A firmware built as a node of the bench engine (node_api.h, docs/engine.md): the models, the
 # request codec and the node driver; linked as a shared object that exports `vmcu_node` only.
-VMCU_NODE_OBJS := $(VMCU_MODEL_OBJS) $(addprefix $(BUILD)/obj/vmcu/,requests.o node.o)
+VMCU_NODE_OBJS := $(VMCU_OBJS) $(BUILD)/obj/vmcu/node.o
 VMCU_NODE_LDFLAGS := -shared -Wl,--version-script=$(CURDIR)/vmcu/node.map
 
 # The probe is firmware: its main() is renamed like any firmware's.
 VMCU_PROBE_OBJ := $(BUILD)/obj/vmcu/tests/probe_fw.o
 $(VMCU_PROBE_OBJ): CPPFLAGS_vmcu += -Dmain=vmcu_firmware_main
-
-$(BUILD)/vmcu_probe: $(VMCU_PROBE_OBJ) $(VMCU_OBJS) $(VMCU_BOARD_DSPID_OBJS)
-	$(HOSTCC) $(LDFLAGS) $^ -o $@ $(LDLIBS)
 
 VMCU_TEST_SRCS := $(filter-out vmcu/tests/probe_fw.c,$(wildcard vmcu/tests/*.c))
 VMCU_TEST_OBJS := $(VMCU_TEST_SRCS:%.c=$(BUILD)/obj/%.o)
@@ -37,7 +37,7 @@ $(BUILD)/nodes/probe.so: $(VMCU_PROBE_OBJ) $(VMCU_NODE_OBJS) $(VMCU_BOARD_DSPID_
 	@mkdir -p $(dir $@)
 	$(HOSTCC) $(LDFLAGS) $(VMCU_NODE_LDFLAGS) $(filter %.o,$^) -o $@ $(LDLIBS)
 
-PROGRAMS += $(BUILD)/vmcu_probe $(BUILD)/nodes/probe.so
+PROGRAMS += $(BUILD)/nodes/probe.so
 TESTS += $(BUILD)/test_vmcu
 
 # Speed (docs/vmcu.md "Speed"): the models call each other across files on every register
@@ -46,7 +46,7 @@ TESTS += $(BUILD)/test_vmcu
 # objects keep the common flags; the sanitizer build stays as it is.
 ifneq ($(SAN),1)
 VMCU_LTO := -O3 -flto=auto -ffat-lto-objects
-$(VMCU_OBJS) $(VMCU_NODE_OBJS) $(VMCU_BOARD_DSPID_OBJS) $(VMCU_PROBE_OBJ) $(VMCU_TEST_OBJS): CFLAGS += $(VMCU_LTO)
-$(BUILD)/dspid_sim $(BUILD)/vmcu_probe $(BUILD)/test_vmcu $(BUILD)/nodes/%.so: LDFLAGS += $(VMCU_LTO)
+$(VMCU_NODE_OBJS) $(VMCU_BOARD_DSPID_OBJS) $(VMCU_PROBE_OBJ) $(VMCU_TEST_OBJS): CFLAGS += $(VMCU_LTO)
+$(BUILD)/test_vmcu $(BUILD)/nodes/%.so: LDFLAGS += $(VMCU_LTO)
 endif
-$(VMCU_OBJS) $(VMCU_NODE_OBJS) $(VMCU_BOARD_DSPID_OBJS) $(VMCU_PROBE_OBJ) $(VMCU_TEST_OBJS): vmcu/rules.mk
+$(VMCU_NODE_OBJS) $(VMCU_BOARD_DSPID_OBJS) $(VMCU_PROBE_OBJ) $(VMCU_TEST_OBJS): vmcu/rules.mk

@@ -390,9 +390,6 @@ typedef struct {
     size_t noutputs;
     /* Wire the encoder(s), analog levels and UART lines after the device is built. */
     void (*wire)(void);
-    /* Emulate the board around the MCU (real-time mode, --board-emu): heartbeat, enables,
-     * plant. */
-    void (*emulate)(uint32_t seed);
 } vmcu_board_t;
 
 typedef struct {

@@ -235,11 +235,16 @@ class EngineProcess:
                 return obj
 
     def exchange(self, frame: bytes, answer: int) -> tuple[object, Outputs]:
-        """Send queued requests and `frame`, read until the frame of type `answer`."""
+        """Send queued requests and `frame`, read until the frame of type `answer` (every
+        request that has an answer gets it, after any ERROR it caused); SimLinkError if the
+        engine rejected anything on the way."""
         self.queue(frame)
         self.flush()
         out = self.decoder.outputs()
-        obj = self._until((answer, link.ERROR), out)
+        obj = self._until((answer,), out)
+        if out.errors:
+            e = out.errors[0]
+            raise SimLinkError(e.code, e.text)
         return obj, out
 
     def add_node(self, name: str, firmware: str, fcy_hz: int = 0) -> NodeInfo:
@@ -267,20 +272,17 @@ class EngineProcess:
         """Power on; the outputs of the firmwares' start-up (up to their first Idle())."""
         sync, out = self.exchange(link.start(), link.SYNC)
         self.now_ns = sync.t_ns
-        return self._checked(out, sync)
+        return self._checked(out)
 
     def run(self, until_ns: int, check_ns: int = 0,
             conds: list[bytes] | None = None) -> tuple[Outputs, Sync]:
         """Run to until_ns (or a condition); the outputs and the SYNC."""
         sync, out = self.exchange(link.run(until_ns, check_ns, conds), link.SYNC)
         self.now_ns = sync.t_ns
-        self._checked(out, sync)
+        self._checked(out)
         return out, sync
 
-    def _checked(self, out: Outputs, sync: Sync) -> Outputs:
-        if out.errors:
-            e = out.errors[0]
-            raise SimLinkError(e.code, e.text)
+    def _checked(self, out: Outputs) -> Outputs:
         for _node, kind, payload in out.node_frames:
             if kind == 0x8A:  # a node's ERROR answer (v1)
                 raise SimLinkError(payload[0], payload[1:].decode(errors="replace"))

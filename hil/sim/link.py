@@ -1,8 +1,10 @@
-"""The vmcu control link, version 1: message types and their byte layout (docs/vmcu.md).
+"""The vmcu control link, version 1: what a harness asks of one MCU and what it reports
+(docs/vmcu.md). The bench engine carries these messages per node inside its own link
+(hil/engine/link.py, docs/engine.md); time itself is the engine's (RUN, SYNC).
 
 A frame is type (1 byte), payload length (2 bytes, little-endian), payload. Integers are
 little-endian, times are integer nanoseconds of virtual time. This module only encodes and
-decodes; firmware/vmcu/link.c is the other end.
+decodes; firmware/vmcu/requests.c is the other end.
 """
 
 from __future__ import annotations
@@ -12,8 +14,7 @@ from dataclasses import dataclass
 
 LINK_VERSION = 1
 
-# harness -> sim
-RUN_UNTIL = 0x01
+# harness -> MCU
 SET_PIN = 0x02
 PULSE = 0x03
 PERIODIC = 0x04
@@ -23,11 +24,8 @@ UART_RX = 0x07
 HOLD_IRQ = 0x08
 READ_VAR = 0x09
 READ_SFR = 0x0A
-QUIT = 0x0B
 HOLD_MAIN = 0x0C
-# sim -> harness
-HELLO = 0x81
-SYNC = 0x82
+# MCU -> harness
 UART_TX = 0x83
 PIN = 0x84
 PWM = 0x85
@@ -36,7 +34,6 @@ HANG = 0x87
 VAR = 0x88
 SFR = 0x89
 ERROR = 0x8A
-BYE = 0x8B
 
 # Per-byte flags of UART_RX.
 FRAMING = 1
@@ -49,7 +46,6 @@ VAR_TYPES = {1: "i8", 2: "u8", 3: "i16", 4: "u16", 5: "i32", 6: "u32"}
 
 _HDR = struct.Struct("<BH")
 _U64 = struct.Struct("<Q")
-_RUN = struct.Struct("<BHQ")
 _ENC = struct.Struct("<BHQQiB")
 _PULSE_HDR = struct.Struct("<QQ")
 
@@ -57,11 +53,6 @@ _PULSE_HDR = struct.Struct("<QQ")
 def frame(kind: int, payload: bytes = b"") -> bytes:
     """One frame."""
     return _HDR.pack(kind, len(payload)) + payload
-
-
-def run_until(t_ns: int) -> bytes:
-    """RUN_UNTIL: run every event at or before t_ns, then SYNC."""
-    return _RUN.pack(RUN_UNTIL, 8, t_ns)
 
 
 def set_pin(t_ns: int, name: str, level: int) -> bytes:
@@ -118,11 +109,6 @@ def read_var(name: str) -> bytes:
 def read_sfr(name: str) -> bytes:
     """READ_SFR: a register or REG.FIELD, without side effects."""
     return frame(READ_SFR, name.encode())
-
-
-def quit_() -> bytes:
-    """QUIT: the sim answers BYE and exits 0."""
-    return frame(QUIT)
 
 
 @dataclass(frozen=True)
@@ -184,7 +170,7 @@ class Hang:
 
 @dataclass(frozen=True)
 class Hello:
-    """The sim's greeting."""
+    """Who an MCU is: the engine's link version, its Fcy, device, firmware and board."""
 
     version: int
     fcy_hz: int
@@ -197,9 +183,7 @@ Event = UartTx | PinChange | PwmChange | Trap | Hang
 
 
 def decode(kind: int, p: bytes) -> object:
-    """One received frame as an object (Event, Hello, ('sync', t), ('var', ...), ...)."""
-    if kind == SYNC:
-        return ("sync", _U64.unpack_from(p)[0])
+    """One received frame as an object (Event, ('var', ...), ('sfr', ...), ('error', ...))."""
     if kind == UART_TX:
         t, unit, byte = struct.unpack_from("<QBB", p)
         return UartTx(t, unit, byte)
@@ -222,10 +206,4 @@ def decode(kind: int, p: bytes) -> object:
         return ("sfr", p[4:].decode(), val, addr)
     if kind == ERROR:
         return ("error", p[0], p[1:].decode(errors="replace"))
-    if kind == HELLO:
-        version, fcy = struct.unpack_from("<HI", p)
-        device, firmware, board = p[6:].decode().split("\0")
-        return Hello(version, fcy, device, firmware, board)
-    if kind == BYE:
-        return ("bye",)
     return ("unknown", kind, p)

@@ -127,6 +127,9 @@ class Rig:
         self.trace = Trace() if trace else None
         if self.trace is not None:
             self.trace.reset(n)
+        # With a trace on a simulated bench: every plant step the engine made (its inputs and
+        # the state after it), for the check against the Python model.
+        self.plant_steps: list = []
         self._in = StepInputs()
         self._out = StepOutputs()
         self._extra: list[Callable[[int, StepInputs], None]] = []
@@ -327,6 +330,8 @@ class Rig:
             for w in out.pwm:
                 events.append((w.t_ns, 2, obs.on_pwm, (names[w.node], w.duty)))
         steps = out.plant if (self.trace is not None or obs) else ()
+        if self.trace is not None:
+            self.plant_steps.extend(steps)
         for st in steps:
             t1 = st.t_ns + NS_PER_MS  # the state at the end of the window stepped
             feed = self.feeds[[f.index for f in self.feeds].index(st.node)]

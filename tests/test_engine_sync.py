@@ -1,0 +1,95 @@
+"""The engine's synchronisation scheme (docs/engine.md): bytes cross between MCUs exactly,
+whatever the quantum; nets carry edges; the same bench gives the same bytes at the same ns."""
+
+from __future__ import annotations
+
+import pytest
+
+from hil.engine import link
+from hil.engine.bench import Bench, BenchError
+from hil.engine.session import BenchSession
+from hil.targets import make_target
+from hil.targets.rig import Rig
+
+MS = 1_000_000
+FRAME_NS = 173_611  # 10 bits at 57600 baud (a cycle's rounding may add 1 ns)
+
+
+def _ping_pong(quantum_ns: int) -> list[tuple[int, int, int, int]]:
+    bench = Bench.load("probe_pair")
+    bench = Bench(**{**bench.__dict__, "quantum_ns": quantum_ns})
+    with BenchSession.start(bench) as s:
+        s.node("a").uart_send(b"x")  # into a's RX from outside: a echoes it onto the bus
+        out = s.run_until(6 * MS)
+        return [(b.start_ns, b.done_ns, b.sender, b.byte) for b in out.bytes if b.bus == 0]
+
+
+def test_an_echo_bounces_between_two_mcus_a_frame_per_hop():
+    hops = _ping_pong(0)
+    assert len(hops) >= 30
+    # a (the master) and b (its slave) alternate, each byte starting when the last ended
+    assert [s for _t0, _t1, s, _b in hops[:6]] == [link.SENDER_MASTER, 0] * 3
+    for (a0, a1, _s, _b), (b0, _b1, _s2, _b2) in zip(hops, hops[1:], strict=False):
+        assert b0 == a1 or b0 == a1 + 1  # the receiver's echo starts as the byte lands
+        assert a1 - a0 in (FRAME_NS, FRAME_NS + 1)
+    assert {b for *_x, b in hops} == {ord("x")}
+
+
+@pytest.mark.parametrize("quantum_ns", [10_000, 50_000, 125_000])
+def test_byte_times_between_mcus_do_not_depend_on_the_quantum(quantum_ns):
+    assert _ping_pong(quantum_ns) == _ping_pong(0)
+
+
+def test_a_net_carries_one_mcus_output_edges_to_anothers_input():
+    with BenchSession.start(Bench.load("probe_pair")) as s:
+        a, b = s.node("a"), s.node("b")
+        a.heartbeat_every(MS)  # a toggles LED1 every 100 heartbeats: b's INT0 counts them
+        s.run_until(1005 * MS)
+        assert a.read_var("hb_count") == 1005
+        # LED1 rose at the 100th, 300th, ... pulse: five rising edges by 1005 ms
+        assert b.read_var("hb_count") == 5
+
+
+def _bus_bytes(quantum_ns: int) -> list:
+    bench = Bench.load("motor_bus")
+    bench = Bench(**{**bench.__dict__, "quantum_ns": quantum_ns})
+    rig = Rig(make_target("sim", bench=bench), plant=None)
+    try:
+        rig.start()
+        rig.set_speed(rig.mcs[0], 250)
+        rig.run_ms(150)
+        return [(r.t_ns, r.direction, r.text) for r in rig.bus.log]
+    finally:
+        rig.close()
+
+
+def test_the_supervisor_bus_gives_the_same_bytes_at_the_same_ns_whatever_the_quantum():
+    coarse, fine = _bus_bytes(125_000), _bus_bytes(25_000)
+    assert len(coarse) > 20
+    assert coarse == fine
+
+
+def test_a_quantum_longer_than_a_uart_frame_is_refused():
+    bench = Bench(**{**Bench.load("motor_bus").__dict__, "quantum_ns": 250_000})
+    from hil.engine.process import SimLinkError
+
+    with pytest.raises(SimLinkError, match="QUANTUM 250000 ns: must divide 1 ms and be at most"):
+        BenchSession.start(bench)
+
+
+def test_an_unknown_key_in_a_bench_file_names_the_nearest_valid_one(tmp_path):
+    bad = tmp_path / "bad.toml"
+    bad.write_text('name = "x"\n[[node]]\nname = "m"\nfirmwar = "dspid"\n')
+    with pytest.raises(BenchError, match="unknown key 'firmwar' \\(did you mean 'firmware'\\?\\)"):
+        Bench.load(bad)
+
+
+def test_a_bench_file_drives_the_rig_like_the_default_bench():
+    rig = Rig(make_target("sim", bench="motor_bus"), plant=None)
+    try:
+        rig.start()
+        assert [mc.read_status() for mc in rig.mcs] == [0, 0]
+        rig.run_ms(100)
+        assert all(len(mc.polls) >= 9 for mc in rig.mcs)
+    finally:
+        rig.close()
