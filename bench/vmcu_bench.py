@@ -2,10 +2,11 @@
 
     .venv/bin/python bench/vmcu_bench.py [--firmware dspid|probe] [--seconds S] [--repeat N]
 
-(a) free-running: one RUN_UNTIL over S virtual seconds, the encoder at 120 counts per ms
-    (0.6 m/s on the Rino wheel) and the heartbeat generated inside the sim: the link is idle.
+(a) free-running: one run of S virtual seconds on the engine (one node, nothing around it),
+    the encoder at 120 counts per ms (0.6 m/s on the Rino wheel) and the heartbeat generated
+    inside the MCU: the link is idle.
 (b) lock-step: the Python harness drives 1 ms steps, each one message pair (a heartbeat
-    pulse, a 1 ms encoder segment and RUN_UNTIL in one write; the outputs and SYNC in one read).
+    pulse, a 1 ms encoder segment and RUN in one write; the outputs and SYNC in one read).
 Each figure is the best of N runs (default 5): the machine is shared, and a run of a few
 tens of milliseconds is easily slowed by a neighbour. Targets (docs/vmcu.md): (a) >= 1000x,
 (b) >= 50x. Uses $HIL_BUILD (default build/host).

@@ -20,7 +20,7 @@ import pytest
 
 from hil.report import Limits
 from hil.targets import make_target
-from hil.targets.base import CAPABILITY_HELP, VIRTUAL_TIME, CapabilityMissing, Target
+from hil.targets.base import CAPABILITY_HELP, CapabilityMissing, Target
 from hil.targets.rig import Rig
 
 TRAFFIC_LINES = 60
@@ -36,16 +36,16 @@ def pytest_addoption(parser: pytest.Parser) -> None:
     )
     group.addoption("--hil-baud", type=int, default=57600, help="baud rate of a serial target")
     group.addoption(
+        "--hil-bench",
+        default=None,
+        help="sim: run on this bench (fixtures/benches/NAME.toml or a path) instead of the "
+        "default motor-controller bus",
+    )
+    group.addoption(
         "--hil-mcs",
         type=int,
         default=None,
         help="motor controllers on the target's bus (sim: 2, serial and pty-sim: 1)",
-    )
-    group.addoption(
-        "--hil-pipeline",
-        action="store_true",
-        help="sim: send each window before reading the last one (faster; the duty then acts "
-        "1 ms later than in exact lock-step)",
     )
 
 
@@ -67,7 +67,11 @@ def _target_options(config: pytest.Config, spec: str) -> dict:
     opts: dict = {}
     mcs = config.getoption("--hil-mcs")
     if spec == "sim":
-        opts["mcs"] = mcs or 2
+        bench = config.getoption("--hil-bench")
+        if bench:
+            opts["bench"] = bench
+        else:
+            opts["mcs"] = mcs or 2
     elif spec != "pty-sim":
         opts["baud"] = config.getoption("--hil-baud")
         opts["mcs"] = mcs or 1
@@ -128,18 +132,14 @@ def rig_factory(request: pytest.FixtureRequest):
         heartbeat=None,
         observers=None,
         start: bool = True,
-        pipeline: bool | None = None,
     ) -> Rig:
         target = new_target(request.config)
-        if pipeline is None:
-            pipeline = request.config.getoption("--hil-pipeline") and target.has(VIRTUAL_TIME)
         rig = Rig(
             target,
             plant=plant,
             heartbeat=heartbeat,
             observers=observers,
             trace=trace,
-            pipeline=pipeline,
         )
         made.append(rig)
         if start:

@@ -4,6 +4,8 @@
 #                          with plants, heartbeat and the supervisor emulator; its control
 #                          link is on stdin/stdout (hil/engine/ drives it)
 #   $(BUILD)/test_engine   C tests of the coroutines, the plant and the heartbeat
+#   $(BUILD)/sync_proto    the two synchronisation prototypes side by side (one process with
+#                          coroutines, one process per node), for bench/engine_bench.py
 CPPFLAGS_engine := -Iengine -Ivmcu -Icommon -D__dsPIC30F4012__
 
 ENGINE_SRCS := coro nodes plant heartbeat bus host out engine elink realtime
@@ -23,5 +25,8 @@ $(BUILD)/test_engine: $(ENGINE_TEST_OBJS) $(ENGINE_OBJS) $(BUILD)/obj/common/tes
                       $(PROTO_OBJS)
 	$(HOSTCC) $(LDFLAGS) $^ -o $@ $(LDLIBS) -ldl
 
-PROGRAMS += $(BUILD)/engine
+$(BUILD)/sync_proto: $(BUILD)/obj/engine/proto/sync_proto.o $(BUILD)/obj/engine/coro.o
+	$(HOSTCC) $(LDFLAGS) $^ -o $@ $(LDLIBS) -ldl
+
+PROGRAMS += $(BUILD)/engine $(BUILD)/sync_proto
 TESTS += $(BUILD)/test_engine

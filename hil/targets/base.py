@@ -174,14 +174,6 @@ class Target(ABC):
             raise TargetError(f"target {self.description!r} is not open")
         self._step(until_ns, inputs, outputs)
 
-    def step_begin(self, until_ns: int, inputs: StepInputs) -> None:
-        """First half of step(): send the window (targets that can pipeline windows)."""
-        raise CapabilityMissing(f"target {self.description!r} cannot pipeline windows")
-
-    def step_end(self, outputs: StepOutputs) -> None:
-        """Second half of step(): collect the oldest window in flight."""
-        raise CapabilityMissing(f"target {self.description!r} cannot pipeline windows")
-
     def read_var(self, mc: int, name: str) -> int:
         """A firmware debug variable of one controller, by name."""
         self.require(DEBUG_VARS)

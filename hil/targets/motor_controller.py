@@ -120,7 +120,6 @@ class MotorController:
     def var(self, name: str) -> int:
         """A firmware debug variable by name (debug_vars[] of the firmware)."""
         self.rig.target.require(DEBUG_VARS)
-        self.rig.sync()
         return self.rig.target.read_var(self.index, name)
 
     def pin(self, name: str) -> int | None:

@@ -32,7 +32,6 @@ from hil.targets.base import (
     PINS,
     PLANT,
     UART_FAULTS,
-    VIRTUAL_TIME,
     StepInputs,
     StepOutputs,
     Target,
@@ -81,15 +80,9 @@ class Rig:
         heartbeat: Heartbeat | None = None,
         observers: list[RigObserver] | None = None,
         trace: bool = False,
-        pipeline: bool = False,
     ) -> None:
-        if pipeline and not target.has(VIRTUAL_TIME):
-            raise ValueError("pipelined windows need a virtual-time target")
         self.target = target
         self.engine = target.has(BENCH)
-        # The engine runs whole windows itself: pipelining 1 ms exchanges has no use there.
-        self.pipeline = pipeline and not self.engine
-        self._inflight: int | None = None  # end time of the window still in flight
         self.observers = Observers(observers)
         n = target.mc_count
         if self.engine:
@@ -133,7 +126,6 @@ class Rig:
         self._in = StepInputs()
         self._out = StepOutputs()
         self._extra: list[Callable[[int, StepInputs], None]] = []
-        self._hb_periodic = False
         self._faults: list[tuple[int, int, bytes, tuple[str, ...]]] = []
         self._holds: list[tuple[int, str, int, int]] = []
 
@@ -176,11 +168,7 @@ class Rig:
 
     def close(self) -> None:
         """Stop the target (the rig cannot be restarted)."""
-        try:
-            if self.target.is_open:
-                self.sync()
-        finally:
-            self.target.close()
+        self.target.close()
 
     def __enter__(self) -> Rig:
         return self
@@ -383,16 +371,6 @@ class Rig:
         k = self.window
         t1 = (k + 1) * NS_PER_MS
         inp = self._inputs(k)
-        if self.pipeline:
-            # Window k goes out before the answer of window k-1 is read, so the simulator
-            # computes while Python digests: the duty the firmware sets at the end of one
-            # window drives the plant one window later than in exact lock-step.
-            self.target.step_begin(t1, inp)
-            self.window = k + 1
-            if self._inflight is not None:
-                self._digest(self._inflight, self._collect())
-            self._inflight = t1
-            return
         out = self._out
         out.clear()
         try:
@@ -404,18 +382,6 @@ class Rig:
         # starts now, so that timeouts stay real milliseconds.
         self.window = max(k + 1, self.target.now_ns // NS_PER_MS)
         self._digest(t1, out)
-
-    def sync(self) -> None:
-        """Finish a window still in flight (pipelined mode) before reading the target."""
-        if self._inflight is not None:
-            t1, self._inflight = self._inflight, None
-            self._digest(t1, self._collect())
-
-    def _collect(self) -> StepOutputs:
-        out = self._out
-        out.clear()
-        self.target.step_end(out)
-        return out
 
     def _inputs(self, k: int) -> StepInputs:
         t0 = k * NS_PER_MS
@@ -486,26 +452,10 @@ class Rig:
                 )
 
     def _heartbeat(self, hb: Heartbeat, k: int, t0: int, inp: StepInputs) -> None:
-        # A steady beat is left to the target's own periodic source where it has one (one
-        # message instead of two per window); jitter and missed beats go pulse by pulse.
-        periodic = getattr(self.target, "heartbeat_periodic", None)
-        n = len(self.mcs)
-        if periodic is not None and hb.steady_from(k + 1):
-            if not self._hb_periodic:
-                first = (k + 1) * NS_PER_MS - hb.pulse_ns
-                for i in range(n):
-                    periodic(i, first, hb.pulse_ns, True)
-                self._hb_periodic = True
-            hb.sent += 1
-            return
-        if self._hb_periodic:
-            for i in range(n):
-                periodic(i, t0, hb.pulse_ns, False)
-            self._hb_periodic = False
         edge = hb.edge_ns(k + 1)
         if edge is not None:
             fall = edge + hb.pulse_ns
-            for i in range(n):
+            for i in range(len(self.mcs)):
                 inp.pins.append((edge, i, HEARTBEAT_PIN, 1))
                 inp.pins.append((fall, i, HEARTBEAT_PIN, 0))
 

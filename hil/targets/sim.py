@@ -101,6 +101,12 @@ class SimTarget(Target):
         heartbeat handles, which queue their requests until the bench starts."""
         if self._open:
             raise TargetError(f"target {self.description!r} is open already")
+        if self.bench_file is not None and plant is not None:
+            have = sorted({Path(p.params).stem for p in self.bench_file.plants})
+            if have and have != [Path(plant).stem]:
+                raise TargetError(
+                    f"bench {self.bench_file.name!r} has plant(s) {', '.join(have)}; the rig "
+                    f"asked for {plant!r}: use a bench file with that plant, or no bench file")
         self._plant = plant
         self._hb = heartbeat or Heartbeat()
         self._observe = observe_plants
