@@ -17,7 +17,9 @@ import tomllib
 from dataclasses import dataclass, field
 from pathlib import Path
 
-PLANTS_DIR = Path(__file__).resolve().parent.parent / "fixtures" / "plants"
+from hil import fixtures
+
+PLANTS_DIR = fixtures.directory("plants")
 
 
 @dataclass
@@ -57,12 +59,9 @@ class PlantParams:
     @classmethod
     def load(cls, name_or_path: str | Path) -> PlantParams:
         """Read a parameter set by name (fixtures/plants/NAME.toml) or by path."""
-        path = Path(name_or_path)
-        if not path.suffix:
-            path = PLANTS_DIR / f"{name_or_path}.toml"
-        if not path.exists():
-            known = ", ".join(sorted(p.stem for p in PLANTS_DIR.glob("*.toml")))
-            raise FileNotFoundError(f"plant {name_or_path!r}: no {path}; known plants: {known}")
+        path, missing = fixtures.find("plants", name_or_path)
+        if missing:
+            raise FileNotFoundError(missing)
         raw = tomllib.loads(path.read_text(encoding="utf-8"))
         m, d, c, ld = raw["motor"], raw["drive"], raw["current_sense"], raw.get("load", {})
         return cls(

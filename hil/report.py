@@ -21,7 +21,9 @@ import tomllib
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
 
-LIMITS_DIR = Path(__file__).resolve().parent.parent / "fixtures" / "limits"
+from hil import fixtures
+
+LIMITS_DIR = fixtures.directory("limits")
 
 
 @dataclass(frozen=True)

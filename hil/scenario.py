@@ -26,10 +26,11 @@ from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
 
+from hil import fixtures
 from hil.report import Limits, LimitSet, Measurement, Record
 from hil.targets.rig import Rig
 
-SCENARIOS_DIR = Path(__file__).resolve().parent.parent / "fixtures" / "scenarios"
+SCENARIOS_DIR = fixtures.directory("scenarios")
 WAIT_CHUNK_MS = 50  # progress-bar granularity
 
 
@@ -124,12 +125,9 @@ class Scenario:
     @classmethod
     def load(cls, name_or_path: str | Path) -> Scenario:
         """Read fixtures/scenarios/NAME.toml or a path; ScenarioError says what is wrong."""
-        path = Path(name_or_path)
-        if not path.suffix:
-            path = SCENARIOS_DIR / f"{name_or_path}.toml"
-        if not path.exists():
-            known = ", ".join(sorted(p.stem for p in SCENARIOS_DIR.glob("*.toml")))
-            raise ScenarioError(f"no scenario {str(name_or_path)!r} ({path}); known: {known}")
+        path, missing = fixtures.find("scenarios", name_or_path)
+        if missing:
+            raise ScenarioError(missing)
         try:
             raw = tomllib.loads(path.read_text(encoding="utf-8"))
         except tomllib.TOMLDecodeError as e:

@@ -143,5 +143,5 @@ def test_scenario_step_missing_an_argument_says_which(tmp_path):
 
 
 def test_unknown_scenario_lists_the_known_ones():
-    with pytest.raises(ScenarioError, match="known: .*photo2_step"):
+    with pytest.raises(ScenarioError, match="known scenarios: .*photo2_step"):
         Scenario.load("no_such_scenario")

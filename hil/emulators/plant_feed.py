@@ -18,8 +18,24 @@ CURRENT_SENSE_CHANNEL = 1  # AN1 (docs/firmware-contract.md, board wiring)
 NEUTRAL_DUTY = 0.5  # locked anti-phase: 50 % is 0 V
 
 
+class PlantReadings:
+    """What the rig reads of a plant, whoever steps it (this feed, or the engine's)."""
+
+    plant: DcMotorPlant
+
+    @property
+    def speed_mm_s(self) -> float:
+        """The wheel's true rim speed."""
+        return self.plant.wheel_speed_mm_s
+
+    @property
+    def current_ma(self) -> float:
+        """The true motor current (signed), mA."""
+        return self.plant.state.current_a * 1000.0
+
+
 @dataclass
-class PlantFeed:
+class PlantFeed(PlantReadings):
     """One controller's plant, encoder and current sense, stepped one window at a time."""
 
     plant: DcMotorPlant
@@ -47,13 +63,3 @@ class PlantFeed:
         p = self.plant.params
         volts = p.offset_v + abs(self.plant.state.mean_current_a) * p.volts_per_amp
         return seg, volts
-
-    @property
-    def speed_mm_s(self) -> float:
-        """The wheel's true rim speed."""
-        return self.plant.wheel_speed_mm_s
-
-    @property
-    def current_ma(self) -> float:
-        """The true motor current (signed), mA."""
-        return self.plant.state.current_a * 1000.0

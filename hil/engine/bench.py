@@ -30,9 +30,10 @@ import tomllib
 from dataclasses import dataclass, field, fields
 from pathlib import Path
 
+from hil import fixtures
 from protocol.catalog import default as default_catalog
 
-BENCHES_DIR = Path(__file__).resolve().parents[2] / "fixtures" / "benches"
+BENCHES_DIR = fixtures.directory("benches")
 BAUD = int(default_catalog().constants["baud"])
 NS_PER_US = 1000
 
@@ -164,12 +165,9 @@ class Bench:
     @classmethod
     def load(cls, name_or_path: str | Path) -> Bench:
         """Read fixtures/benches/NAME.toml or a path; BenchError says what is wrong."""
-        path = Path(name_or_path)
-        if not path.suffix:
-            path = BENCHES_DIR / f"{name_or_path}.toml"
-        if not path.exists():
-            known = ", ".join(sorted(p.stem for p in BENCHES_DIR.glob("*.toml"))) or "none"
-            raise BenchError(f"no bench {str(name_or_path)!r} ({path}); known: {known}")
+        path, missing = fixtures.find("benches", name_or_path)
+        if missing:
+            raise BenchError(missing)
         try:
             raw = tomllib.loads(path.read_text(encoding="utf-8"))
         except tomllib.TOMLDecodeError as e:

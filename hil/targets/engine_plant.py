@@ -14,6 +14,7 @@ import math
 from dataclasses import dataclass, field
 
 from hil.emulators.heartbeat import Heartbeat
+from hil.emulators.plant_feed import PlantReadings
 from hil.engine import link
 from hil.plant import PlantParams, PlantState
 from hil.targets.base import CapabilityMissing
@@ -66,7 +67,7 @@ class EngineEncoder:
         return self._feed.target.plant_counts_out_after(self._feed.index, window)
 
 
-class EnginePlant:
+class EnginePlant(PlantReadings):
     """The plant of one controller of a simulated bench (PlantFeed's interface)."""
 
     def __init__(self, target, index: int, params: PlantParams) -> None:
@@ -104,16 +105,6 @@ class EnginePlant:
         self.encoder.counts_in = step.counts_in
         self.encoder.counts_out = step.counts_out
         self.plant.params.load_resistance_ohm = step.load_ohm if step.has_load else None
-
-    @property
-    def speed_mm_s(self) -> float:
-        """The wheel's true rim speed."""
-        return self.plant.wheel_speed_mm_s
-
-    @property
-    def current_ma(self) -> float:
-        """The true motor current (signed), mA."""
-        return self.plant.state.current_a * 1000.0
 
 
 class EngineHeartbeat:

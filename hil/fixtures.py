@@ -1,0 +1,34 @@
+"""Where the rig's fixture files are (fixtures/<kind>/NAME.toml), found by name or path.
+
+One place knows the layout, so plants, scenarios, limits and benches are looked up alike and
+an unknown name is answered with the names that exist.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+FIXTURES = Path(__file__).resolve().parent.parent / "fixtures"
+
+
+def directory(kind: str) -> Path:
+    """fixtures/<kind> (plants, scenarios, limits, benches)."""
+    return FIXTURES / kind
+
+
+def known(kind: str) -> list[str]:
+    """The names of the fixture files of one kind."""
+    return sorted(p.stem for p in directory(kind).glob("*.toml"))
+
+
+def find(kind: str, name_or_path: str | Path) -> tuple[Path, str | None]:
+    """The file a name (fixtures/<kind>/NAME.toml) or a path means, and None; or the path it
+    would be and a message naming what is known when it does not exist."""
+    path = Path(name_or_path)
+    if not path.suffix:
+        path = directory(kind) / f"{name_or_path}.toml"
+    if path.exists():
+        return path, None
+    names = ", ".join(known(kind)) or "none"
+    what = {"benches": "bench"}.get(kind, kind[:-1])
+    return path, f"no {what} {str(name_or_path)!r} ({path}); known {kind}: {names}"
