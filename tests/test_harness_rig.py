@@ -14,6 +14,8 @@ from hil.targets.base import (
     PLANT,
     PWM,
     SERIAL,
+    DutyChange,
+    PinLevel,
     StepInputs,
     StepOutputs,
     Target,
@@ -45,11 +47,11 @@ class OpenLoopBoard(Target):
 
     def _step(self, until_ns: int, inputs: StepInputs, outputs: StepOutputs) -> None:
         self.segments.extend(inputs.encoder)
-        self.volts.extend(v for _i, _t, _ch, v in inputs.adc)
-        self.heartbeats.extend(t for t, _i, pin, lv in inputs.pins if pin == HEARTBEAT_PIN and lv)
+        self.volts.extend(a.volts for a in inputs.adc)
+        self.heartbeats.extend(p.t_ns for p in inputs.pins if p.pin == HEARTBEAT_PIN and p.level)
         if self.now < 5 * NS_PER_MS <= until_ns:
-            outputs.pins.append((5 * NS_PER_MS, 0, "hbridge", 1))
-            outputs.pwm.append((5 * NS_PER_MS, 0, self.duty))
+            outputs.pins.append(PinLevel(5 * NS_PER_MS, 0, "hbridge", 1))
+            outputs.pwm.append(DutyChange(5 * NS_PER_MS, 0, self.duty))
         self.now = until_ns
 
 
@@ -73,12 +75,12 @@ def test_pwm_from_the_board_drives_the_plant_and_the_encoder_feeds_back():
     board = OpenLoopBoard(duty=0.8)
     rig = Rig(board, plant="bench")
     rig.run_ms(600)
-    counts = sum(seg[2] for seg in board.segments)
+    counts = sum(seg.counts for seg in board.segments)
     assert counts == rig.feeds[0].encoder.counts_out > 0
     assert rig.feeds[0].speed_mm_s > 100
     # Every window gets one segment spanning exactly that window.
-    assert [seg[1] for seg in board.segments] == [k * NS_PER_MS for k in range(600)]
-    assert all(seg[3] == NS_PER_MS for seg in board.segments)
+    assert [seg.t_ns for seg in board.segments] == [k * NS_PER_MS for k in range(600)]
+    assert all(seg.duration_ns == NS_PER_MS for seg in board.segments)
 
 
 def test_current_sense_volts_follow_the_motor_current():

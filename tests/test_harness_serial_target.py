@@ -8,7 +8,15 @@ import threading
 import pytest
 
 from hil.targets import make_target, target_names
-from hil.targets.base import NS_PER_MS, PINS, SERIAL, CapabilityMissing, StepInputs, StepOutputs
+from hil.targets.base import (
+    NS_PER_MS,
+    PINS,
+    SERIAL,
+    CapabilityMissing,
+    StepInputs,
+    StepOutputs,
+    WireBytes,
+)
 from hil.targets.rig import Rig
 from hil.targets.serial_board import SerialBoardTarget
 from protocol.commands import mc as cmds
@@ -98,7 +106,7 @@ def test_unknown_target_name_lists_the_choices():
 def test_loop_url_returns_the_written_bytes_in_the_window():
     with make_target("loop://") as t:
         inputs, outputs = StepInputs(), StepOutputs()
-        inputs.wire.append((0, b"@1e\x01\xd7"))
+        inputs.wire.append(WireBytes(0, b"@1e\x01\xd7"))
         t.step(t.now_ns + 20 * NS_PER_MS, inputs, outputs)
         assert b"".join(d for _t, _mc, d in outputs.tx) == b"@1e\x01\xd7"
 

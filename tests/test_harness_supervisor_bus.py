@@ -18,7 +18,17 @@ from hil.emulators.supervisor_bus import (
     SupervisorBus,
     describe_packet,
 )
-from hil.targets.base import PIN_EVENTS, PINS, SERIAL, VIRTUAL_TIME, StepInputs, StepOutputs, Target
+from hil.targets.base import (
+    PIN_EVENTS,
+    PINS,
+    SERIAL,
+    VIRTUAL_TIME,
+    PinLevel,
+    StepInputs,
+    StepOutputs,
+    Target,
+    TxChunk,
+)
 from hil.targets.observer import RigObserver
 from hil.targets.rig import Rig
 from protocol.commands import mc as cmds
@@ -107,7 +117,7 @@ class ModelTarget(Target):
                 elif pin == "tx_enable":
                     m.int1 = level
                 if m.driven != before:
-                    outputs.pins.append((t, mc, "tx", m.driven))
+                    outputs.pins.append(PinLevel(t, mc, "tx", m.driven))
             else:
                 for m in self.mcs:
                     for ev in m.decoder.feed(bytes((payload,))):
@@ -116,7 +126,7 @@ class ModelTarget(Target):
             for m in self.mcs:
                 if m.driven and m.outbox:
                     data = m.outbox.pop(0)
-                    outputs.tx.append((t, m.index, data))
+                    outputs.tx.append(TxChunk(t, m.index, data))
         self.now = until_ns
 
 
@@ -259,7 +269,7 @@ def test_chunks_of_one_serial_wire_stay_in_order_even_with_equal_times():
     bus.begin_window(0, 1_000_000, StepInputs())
     reply = cmds.ReadAllReply(speed=-5, current=7, counts=123456).encode("1")
     out = StepOutputs()
-    out.tx.extend((4_000_000, -1, reply[i : i + 3]) for i in range(0, len(reply), 3))
+    out.tx.extend(TxChunk(4_000_000, -1, reply[i : i + 3]) for i in range(0, len(reply), 3))
     bus.end_window(4_000_000, out)
     assert bus.rx_errors == []
     assert bus.history[-1].payload().counts == 123456

@@ -399,6 +399,9 @@ static void req_run(engine_t *e, rd_t *r)
         return;
     }
     e->nconds = n;
+    e->has_var_conds = 0;
+    for (unsigned i = 0; i < n; i++)
+        e->has_var_conds |= e->conds[i].kind == COND_VAR;
     int reason = engine_run(e, until, check);
     sync_frame(e, reason);
     e->nconds = 0;

@@ -135,6 +135,61 @@ void engine_txn_done(engine_t *e, const host_txn_t *t, int status, uint64_t done
             e->conds[i].met = 1;
 }
 
+void engine_packet_seen(engine_t *e, unsigned bus, uint8_t id, uint8_t cmd)
+{
+    for (unsigned i = 0; i < e->nconds; i++) {
+        cond_t *c = &e->conds[i];
+        uint8_t want_id = (uint8_t)(c->seq >> 8), want_cmd = (uint8_t)c->seq;
+        if (c->kind == COND_PACKET && c->node == bus && (want_id == 0 || want_id == id) &&
+            (want_cmd == 0 || want_cmd == cmd))
+            c->met = 1;
+    }
+}
+
+/* A debug variable of a node, through the node's own READ_VAR (-1: no such variable). */
+static int read_var(engine_node_t *n, const char *name, int64_t *value)
+{
+    size_t len;
+    n->api->answers(&len);
+    size_t before = len;
+    n->api->request(0x09, (const uint8_t *)name, strlen(name));
+    const uint8_t *a = n->api->answers(&len);
+    int ok = -1;
+    if (len >= before + 3 + 9 && a[before] == 0x88) {
+        uint64_t v = 0;
+        for (unsigned i = 0; i < 8; i++)
+            v |= (uint64_t)a[before + 3 + i] << (8 * i);
+        *value = (int64_t)v;
+        ok = 0;
+        if (before == 0)
+            n->api->answers_clear(); /* the engine's own read is no answer for the harness */
+    }
+    return ok;
+}
+
+/* Evaluate the variable conditions (at a check boundary). */
+static void check_vars(engine_t *e)
+{
+    for (unsigned i = 0; i < e->nconds; i++) {
+        cond_t *c = &e->conds[i];
+        if (c->kind != COND_VAR || c->met || c->node >= e->nnodes || e->nodes[c->node].dead)
+            continue;
+        int64_t v;
+        if (read_var(&e->nodes[c->node], c->name, &v) != 0) {
+            c->kind = 0; /* no such variable: its ERROR goes to the harness, once */
+            continue;
+        }
+        switch (c->op) {
+        case OP_EQ: c->met = v == c->value; break;
+        case OP_NE: c->met = v != c->value; break;
+        case OP_LT: c->met = v < c->value; break;
+        case OP_LE: c->met = v <= c->value; break;
+        case OP_GT: c->met = v > c->value; break;
+        default: c->met = v >= c->value; break;
+        }
+    }
+}
+
 /* A node's trap or hang, as a control-link v1 frame (what hil/sim/link.py decodes). */
 static void record_fatal(engine_t *e, const engine_node_t *n, const vmcu_node_event_t *ev)
 {
@@ -374,8 +429,13 @@ void engine_start(engine_t *e)
     e->started = 1;
 }
 
-static int any_met(const engine_t *e)
+static int any_met(engine_t *e, uint64_t E, uint64_t check)
 {
+    int boundary = check == 0 || E % check == 0;
+    if (!boundary)
+        return 0;
+    if (e->has_var_conds)
+        check_vars(e);
     for (unsigned i = 0; i < e->nconds; i++)
         if (e->conds[i].met)
             return 1;
@@ -395,7 +455,7 @@ int engine_run(engine_t *e, uint64_t until, uint64_t check)
         e->now = E;
         if (e->died)
             return SYNC_DIED;
-        if (any_met(e) && (check == 0 || E % check == 0))
+        if (e->nconds && any_met(e, E, check))
             return SYNC_COND;
     }
     return SYNC_TIME;

@@ -34,7 +34,14 @@ typedef struct {
     void *sink_pin[4];
 } net_t;
 
-enum cond_kind { COND_TXN = 1, COND_PIN = 2, COND_VAR = 3 };
+/* What a run may stop on (checked when a quantum ends):
+ *   COND_TXN     transaction `seq` of the supervisor emulator is done
+ *   COND_PIN     output `name` of `node` reaches `state` (VMCU_OUT_*)
+ *   COND_VAR     debug variable `name` of `node` compares to `value` by `op`
+ *   COND_PACKET  the supervisor emulator framed a packet on bus `node` with ID `seq >> 8` and
+ *                command `seq & 0xFF` (0: any) on the return wire */
+enum cond_kind { COND_TXN = 1, COND_PIN = 2, COND_VAR = 3, COND_PACKET = 4 };
+enum cond_op { OP_EQ = 0, OP_NE, OP_LT, OP_LE, OP_GT, OP_GE };
 
 typedef struct {
     uint8_t kind;
@@ -67,6 +74,7 @@ typedef struct engine {
     int observe_plants; /* send a record per plant step */
     cond_t conds[ENGINE_MAX_CONDS];
     unsigned nconds;
+    int has_var_conds;
     int died;           /* a node died during this run */
     out_t out;
 } engine_t;
@@ -94,6 +102,8 @@ void engine_txn_done(engine_t *e, const host_txn_t *t, int status, uint64_t done
                      const proto_rx_t *reply);
 /* Record a plant's last step (its inputs and the state after it). */
 void engine_record_plant(engine_t *e, const plant_t *pl);
+/* The host framed a packet on the return wire of bus `bus`. */
+void engine_packet_seen(engine_t *e, unsigned bus, uint8_t id, uint8_t cmd);
 /* Record a pin the host drove. */
 void engine_record_host_pin(engine_t *e, uint64_t t, unsigned line, int which, int level);
 

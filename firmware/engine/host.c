@@ -194,7 +194,10 @@ void host_receive(engine_t *e, host_t *h, uint64_t done, uint8_t byte, uint8_t f
         proto_rx_tick(&h->rx);
         h->rx_ms++;
     }
-    if (proto_rx_byte(&h->rx, byte) != PROTO_RX_PACKET || !h->has_current)
+    if (proto_rx_byte(&h->rx, byte) != PROTO_RX_PACKET)
+        return;
+    engine_packet_seen(e, h->bus, h->rx.id, h->rx.cmd);
+    if (!h->has_current)
         return;
     if (h->rx.id == h->current.id && h->rx.cmd == h->current.cmd)
         complete(e, h, TXN_OK, done, &h->rx);

@@ -21,7 +21,7 @@ from __future__ import annotations
 from collections import deque
 from dataclasses import dataclass, field
 
-from hil.targets.base import NS_PER_MS, StepInputs, StepOutputs
+from hil.targets.base import NS_PER_MS, PinLevel, StepInputs, StepOutputs, WireBytes
 from hil.targets.observer import Observers
 from protocol.catalog import default as default_catalog
 from protocol.commands import decode_payload
@@ -255,7 +255,7 @@ class SupervisorBus:
         # A pin decided while digesting the last window takes effect in this one.
         for t, mc, pin, level in self._pending_pins:
             t = max(t, t0_ns)
-            inputs.pins.append((t, mc, pin, level))
+            inputs.pins.append(PinLevel(t, mc, pin, level))
             if pin == TX_ENABLE_PIN and not level:
                 self._enable_free_ns = max(self._enable_free_ns, t + ENABLE_GUARD_NS)
         self._pending_pins.clear()
@@ -309,7 +309,7 @@ class SupervisorBus:
                 t = max(t, self._enable_free_ns)
                 self.set_pin(t, tr.mc, TX_ENABLE_PIN, 1)
         raw = tr.packet.encode() if tr.raw is None else tr.raw
-        inputs.wire.append((t, raw))
+        inputs.wire.append(WireBytes(t, raw))
         tr.sent_ns = t
         tr.end_ns = t + self.byte_ns(len(raw))
         self._line_free_ns = tr.end_ns

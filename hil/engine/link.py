@@ -73,7 +73,7 @@ BYTE_LATE_COLLISION = 2
 TXN_OK, TXN_TIMEOUT, TXN_SENT = 0, 1, 2
 PIN_CS, PIN_TXEN = 0, 1
 PLANT_LOAD, PLANT_GLITCH, PLANT_LOSE_A = 1, 2, 3
-COND_TXN, COND_PIN = 1, 2
+COND_TXN, COND_PIN, COND_VAR, COND_PACKET = 1, 2, 3, 4
 PIN_STATES = ("0", "1", "z", "driven")
 
 _HDR = struct.Struct("<BI")
@@ -191,6 +191,17 @@ def cond_txn(seq: int) -> bytes:
 def cond_pin(node_index: int, pin: str, state: int) -> bytes:
     """A run condition: output `pin` of a node reaches state (PIN_STATES index)."""
     return _COND.pack(COND_PIN, node_index, state, 0, 0, 0) + _name(pin)
+
+
+def cond_var(node_index: int, name: str, op: int, value: int) -> bytes:
+    """A run condition: a debug variable compares to value (op: 0 == 1 != 2 < 3 <= 4 > 5 >=)."""
+    return _COND.pack(COND_VAR, node_index, 0, op, 0, value) + _name(name)
+
+
+def cond_packet(bus_index: int, packet_id: int = 0, cmd: int = 0) -> bytes:
+    """A run condition: the supervisor emulator framed a packet (ID, command; 0: any) on the
+    return wire of a bus."""
+    return _COND.pack(COND_PACKET, bus_index, 0, 0, packet_id << 8 | cmd, 0) + _name("")
 
 
 def run(until_ns: int, check_ns: int = 0, conds: list[bytes] | None = None) -> bytes:

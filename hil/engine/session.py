@@ -137,11 +137,11 @@ class NodeHandle:
 
     def read_var(self, name: str) -> int:
         """A firmware variable by its debug_vars[] name."""
-        return self._read(v1.read_var(name), v1.VAR)[2]
+        return self._read(v1.read_var(name), v1.VAR).value
 
     def read_sfr(self, name: str) -> int:
         """A register ('U1STA') or field ('U1STA.OERR') now, without side effects."""
-        return self._read(v1.read_sfr(name), v1.SFR)[2]
+        return self._read(v1.read_sfr(name), v1.SFR).value
 
     # ------------------------------------------------------------------ outputs
 

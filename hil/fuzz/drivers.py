@@ -17,7 +17,7 @@ from dataclasses import dataclass
 from hil.engine.bench import Bench
 from hil.fuzz.case import CurrentSense, HeartbeatGap, HoldRx, Send, StallMain
 from hil.fuzz.model import HEARTBEAT_PERIOD_NS, MS, US
-from hil.fuzz.oracle import Observation
+from hil.fuzz.oracle import Observation, PinEdge, TxByte
 from hil.fuzz.packets import PacketFactory
 from hil.fuzz.schedule import Segment
 from hil.sim import link as v1
@@ -162,11 +162,9 @@ class SimDriver:
                     node.adc_volts("AN1", a.volts, at=s + a.t)
         self._heartbeats(seg.start_ns, seg.end_ns, gaps)
         out = self._run(seg.end_ns)
-        obs = Observation()
-        obs.tx = [(b.done_ns, b.byte) for b in out.bytes]
         names = v1.PIN_STATES
-        obs.pins = [(p.t_ns, p.pin, names[p.state & 3]) for p in out.pins]
-        return obs
+        return Observation([TxByte(b.done_ns, b.byte) for b in out.bytes],
+                           [PinEdge(p.t_ns, p.pin, names[p.state & 3]) for p in out.pins])
 
     def _heartbeats(self, t0: int, t1: int, gaps: list[tuple[int, int]]) -> None:
         period = HEARTBEAT_PERIOD_NS
@@ -246,12 +244,12 @@ class SerialDriver:
             raise TargetDied("crash", str(e)) from e
         self._read(obs, base)
         # a board answers late: everything read belongs to this segment's (single) case
-        obs.tx = [(min(t, seg.end_ns - 1), b) for t, b in obs.tx]
+        obs.tx = [TxByte(min(t, seg.end_ns - 1), b) for t, b in obs.tx]
         return obs
 
     def _read(self, obs: Observation, base: int) -> None:
         for t, chunk in self.target.received():
-            obs.tx.extend((t - base, b) for b in chunk)
+            obs.tx.extend(TxByte(t - base, b) for b in chunk)
 
     def close(self) -> None:
         """Close the port."""

@@ -23,6 +23,7 @@ import re
 from array import array
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import NamedTuple
 
 from hil.fuzz.case import (
     BREAK,
@@ -92,6 +93,28 @@ SET_SPEED = ord("W")
 AT_REST_FIELDS = {"counts": 0, "speed": 0}
 
 
+class LayerInput(NamedTuple):
+    """What reaches the firmware's layers 1-2 at t, in the model's time line.
+
+    order 0: an entry of the layer-2 queue, kind 0 a byte (value), 1 a framing or break
+    fault on a byte, 2 an overrun, 3 a queue overflow; order 1: "stall" (value: its end);
+    order 2: "hb_lost", "hb_back", "overload" (value: the end of its latch window); order 3:
+    "current" (value: volts on AN1). Items at one instant go in `order`."""
+
+    t: int
+    order: int
+    kind: int | str
+    value: int | float
+    role: str = ""
+
+
+class StatusRead(NamedTuple):
+    """The status read `e` completed at t_ns must return `status`."""
+
+    t_ns: int
+    status: int
+
+
 class Ambiguous(ValueError):
     """The case's outcome depends on timing the model cannot pin down."""
 
@@ -138,7 +161,7 @@ class CaseExpectation:
     quiet_ns: int = 0
     replies: list[ExpectedReply] = field(default_factory=list)
     latches: list[Latch] = field(default_factory=list)
-    reads: list[tuple[int, int]] = field(default_factory=list)  # (time, expected status)
+    reads: list[StatusRead] = field(default_factory=list)
 
 
 class FirmwareModel:
@@ -247,7 +270,7 @@ class FirmwareModel:
         if cmd == READ_STATUS:
             value = self._status_at(t_req)
             data = (value & 0xFFFF).to_bytes(2, "big")
-            out.reads.append((t_req, value))
+            out.reads.append(StatusRead(t_req, value))
             self.status = 0
             self._latches.clear()
             if self._led2_level:
@@ -361,8 +384,8 @@ class FirmwareModel:
         stalls = sorted(
             (start_ns + a.t, start_ns + a.t1) for a in actions if type(a) is StallMain
         )
-        # (time, order, kind, byte, role): what layers 1-2 hand on, before the queue.
-        items: list[tuple] = []
+        # What layers 1-2 hand on, before the queue.
+        items: list[LayerInput] = []
         last_input = start_ns
         for a in sorted((a for a in actions if type(a) is Send), key=lambda a: a.t):
             t0 = max(start_ns + a.t, line.to_ns(self._wire_free_cycle))
@@ -370,10 +393,10 @@ class FirmwareModel:
             for i, t in enumerate(done):
                 fl = a.flag(i)
                 b = 0 if fl & BREAK else a.data[i]
-                items.append((t, 0, 1 if fl & (FRAMING | BREAK) else 0, b, a.role))
+                items.append(LayerInput(t, 0, 1 if fl & (FRAMING | BREAK) else 0, b, a.role))
             if done:
                 last_input = max(last_input, done[-1])
-        items.sort(key=lambda it: it[0])
+        items.sort(key=lambda it: it.t)
         items = self._through_fifo(items, holds)
         for _, h1 in holds:
             last_input = max(last_input, h1)
@@ -382,12 +405,12 @@ class FirmwareModel:
                 items.extend(self._heartbeat_gap(start_ns + a.t, start_ns + a.t1))
                 last_input = max(last_input, start_ns + a.t1)
             elif type(a) is CurrentSense:
-                items.append((start_ns + a.t, 3, "current", a.volts, ""))
+                items.append(LayerInput(start_ns + a.t, 3, "current", a.volts))
                 last_input = max(last_input, start_ns + a.t)
         for s0, s1 in stalls:
-            items.append((s0, 1, "stall", s1, ""))
+            items.append(LayerInput(s0, 1, "stall", s1))
             last_input = max(last_input, s1)
-        items.sort(key=lambda it: (it[0], it[1]))
+        items.sort(key=lambda it: (it.t, it.order))
         self._run(items, out)
         quiet = max(last_input, self._windows_end)
         if self.dec.is_open:
@@ -396,7 +419,8 @@ class FirmwareModel:
         out.end_ns = max(quiet, self._tx_free) + SLACK_NS
         return out
 
-    def _through_fifo(self, items: list[tuple], holds: list[tuple[int, int]]) -> list[tuple]:
+    def _through_fifo(self, items: list[LayerInput],
+                      holds: list[tuple[int, int]]) -> list[LayerInput]:
         """Bytes while U1RX is held off wait in the 4-deep FIFO; the fifth sets OERR, and the
         ISR at the end of the hold clears it, which flushes the FIFO (uart1.c)."""
         if not holds:
@@ -404,16 +428,16 @@ class FirmwareModel:
         out = []
         hi = 0
         for h0, h1 in holds:
-            fifo: list[tuple] = []
+            fifo: list[LayerInput] = []
             oerr = False
-            while hi < len(items) and items[hi][0] < h1 + HOLD_EDGE_NS:
+            while hi < len(items) and items[hi].t < h1 + HOLD_EDGE_NS:
                 it = items[hi]
-                if abs(it[0] - h0) < HOLD_EDGE_NS or abs(it[0] - h1) < HOLD_EDGE_NS:
+                if abs(it.t - h0) < HOLD_EDGE_NS or abs(it.t - h1) < HOLD_EDGE_NS:
                     raise Ambiguous("a byte completes at the edge of an interrupt hold-off")
-                if it[0] >= h1:
+                if it.t >= h1:
                     break
                 hi += 1
-                if it[0] < h0:
+                if it.t < h0:
                     out.append(it)
                     continue
                 if oerr:
@@ -423,13 +447,13 @@ class FirmwareModel:
                     continue
                 fifo.append(it)
             if oerr:
-                out.append((h1, 0, 2, 0, ""))
+                out.append(LayerInput(h1, 0, 2, 0))
             else:
-                out.extend((h1, 0, it[2], it[3], it[4]) for it in fifo)
+                out.extend(it._replace(t=h1) for it in fifo)
         out.extend(items[hi:])
         return out
 
-    def _heartbeat_gap(self, g0: int, g1: int) -> list[tuple]:
+    def _heartbeat_gap(self, g0: int, g1: int) -> list[LayerInput]:
         """The pulses missing in [g0, g1): loss and recovery as the TMR1 watchdog sees it."""
         period = HEARTBEAT_PERIOD_NS
         k_last = (g0 - 1 - self.hb_phase) // period
@@ -445,24 +469,24 @@ class FirmwareModel:
         if gap <= sure_fine:
             return []
         lost0 = tp + HEARTBEAT_LOST_MS * TICK_NS
-        return [(lost0, 2, "hb_lost", lost0 + TICK_NS + SLACK_NS, ""),
-                (tr, 2, "hb_back", tr + TICK_NS + SLACK_NS, "")]
+        return [LayerInput(lost0, 2, "hb_lost", lost0 + TICK_NS + SLACK_NS),
+                LayerInput(tr, 2, "hb_back", tr + TICK_NS + SLACK_NS)]
 
-    def _run(self, items: list[tuple], out: CaseExpectation) -> None:
+    def _run(self, items: list[LayerInput], out: CaseExpectation) -> None:
         role_at: dict[int, str] = {}
         stall_end = -1
-        queued: list[tuple] = []
+        queued: list[LayerInput] = []
         lost = False
         over_since: int | None = None
-        ovl_items: list[tuple] = []
+        ovl_items: list[LayerInput] = []
         i = 0
         while i < len(items) or ovl_items:
-            if ovl_items and (i >= len(items) or ovl_items[0][0] <= items[i][0]):
+            if ovl_items and (i >= len(items) or ovl_items[0].t <= items[i].t):
                 it = ovl_items.pop(0)
             else:
                 it = items[i]
                 i += 1
-            t, order, kind = it[0], it[1], it[2]
+            t, order, kind, value = it.t, it.order, it.kind, it.value
             if stall_end >= 0 and t >= stall_end:
                 self._release(stall_end, queued, lost, role_at, out)
                 stall_end, queued, lost = -1, [], False
@@ -473,11 +497,11 @@ class FirmwareModel:
                     else:
                         lost = True
                     continue
-                self._deliver(t, kind, it[3], it[4], role_at, out)
+                self._deliver(t, kind, value, it.role, role_at, out)
             elif kind == "stall":
                 if self.dec.is_open or stall_end >= 0:
                     raise Ambiguous("a stall starts while a packet is open")
-                length = it[3] - t
+                length = value - t
                 if (TIMEOUT_TICKS - 1) * TICK_NS - PHASE_MARGIN_NS <= length <= (
                     TIMEOUT_TICKS + 1
                 ) * TICK_NS + PHASE_MARGIN_NS:
@@ -485,40 +509,41 @@ class FirmwareModel:
                 pre = self.dec.advance(t // US)
                 if pre:
                     self._events(pre, role_at, out)
-                stall_end = it[3]
+                stall_end = value
             elif kind == "hb_lost":
                 self._hb_lost = True
-                self._latch(CODE["heartbeat_lost"], t, it[3], out)
-                self._hbridge(0, t, it[3])
+                self._latch(CODE["heartbeat_lost"], t, value, out)
+                self._hbridge(0, t, value)
             elif kind == "hb_back":
                 self._hb_lost = False
                 if not self._overload:
-                    self._hbridge(1, t, it[3])
+                    self._hbridge(1, t, value)
             elif kind == "current":
-                ma = it[3] / SENSE_V_PER_A * 1000
+                ma = value / SENSE_V_PER_A * 1000
                 if ma > OVERLOAD_LIMIT_MA and over_since is None:
                     over_since = t
                     trip = t + OVERLOAD_LIMIT_MS * MS
-                    ovl_items.append((trip, 2, "overload", trip + ADC_LAG_NS + 2 * TICK_NS, ""))
+                    ovl_items.append(LayerInput(trip, 2, "overload",
+                                                trip + ADC_LAG_NS + 2 * TICK_NS))
                 elif ma <= OVERLOAD_LIMIT_MA and over_since is not None:
-                    if ovl_items and t >= ovl_items[0][0] - ADC_LAG_NS - PHASE_MARGIN_NS:
+                    if ovl_items and t >= ovl_items[0].t - ADC_LAG_NS - PHASE_MARGIN_NS:
                         raise Ambiguous("the current drops at the overload trip time")
                     over_since = None
                     self._windows_end = max(self._windows_end, t + ADC_LAG_NS)
             elif kind == "overload":
                 if over_since is not None and not self._overload:
                     self._overload = True
-                    self._latch(CODE["current_overload"], t, it[3], out)
-                    self._hbridge(0, t, it[3])
+                    self._latch(CODE["current_overload"], t, value, out)
+                    self._hbridge(0, t, value)
         if stall_end >= 0:
             self._release(stall_end, queued, lost, role_at, out)
 
-    def _release(self, t: int, queued: list[tuple], lost: bool, role_at: dict[int, str],
+    def _release(self, t: int, queued: list[LayerInput], lost: bool, role_at: dict[int, str],
                  out: CaseExpectation) -> None:
         """The main loop polls again at t: the queue in order, then the overflow, then the
         ticks counted meanwhile (proto_port_poll)."""
         for it in queued:
-            self._deliver(t, it[2], it[3], it[4], role_at, out, timed=False)
+            self._deliver(t, it.kind, it.value, it.role, role_at, out, timed=False)
         if lost:
             self._deliver(t, 3, 0, "", role_at, out, timed=False)
         # The ticks counted meanwhile come after the queue: a timeout they cause is at t.

@@ -18,6 +18,7 @@ from __future__ import annotations
 
 from bisect import bisect_left, bisect_right
 from dataclasses import dataclass, field
+from typing import NamedTuple
 
 from hil.fuzz.case import PROBE, READ, Case
 from hil.fuzz.model import SLACK_NS, FirmwareModel, Transition, check_reply_fields
@@ -62,12 +63,27 @@ class Verdict:
         return f"{self.case.fault}:{self.failures[0].check}" if self.failures else ""
 
 
+class TxByte(NamedTuple):
+    """A byte the board sent, at the end of its stop bit."""
+
+    t_ns: int
+    byte: int
+
+
+class PinEdge(NamedTuple):
+    """An observed output pin of the board changed: "0", "1", "z" or "driven"."""
+
+    t_ns: int
+    pin: str
+    value: str
+
+
 @dataclass(slots=True)
 class Observation:
     """What a target did during one segment, in time order."""
 
-    tx: list[tuple[int, int]] = field(default_factory=list)  # (stop-bit time, byte)
-    pins: list[tuple[int, str, str]] = field(default_factory=list)  # (time, name, value)
+    tx: list[TxByte] = field(default_factory=list)
+    pins: list[PinEdge] = field(default_factory=list)
 
 
 class _Pin:

@@ -179,11 +179,46 @@ class Hello:
     board: str
 
 
+@dataclass(frozen=True)
+class VarValue:
+    """A firmware variable read by name (READ_VAR's answer)."""
+
+    name: str
+    value: int
+    type: str  # VAR_TYPES
+
+
+@dataclass(frozen=True)
+class SfrValue:
+    """A register or field read without side effects (READ_SFR's answer)."""
+
+    name: str
+    value: int
+    address: int
+
+
+@dataclass(frozen=True)
+class LinkError:
+    """A request the MCU rejected: code (1 unknown name, 2 time in the past, 3 malformed,
+    4 queue full) and text."""
+
+    code: int
+    text: str
+
+
+@dataclass(frozen=True)
+class Unknown:
+    """A frame of a type this client does not know."""
+
+    kind: int
+    payload: bytes
+
+
 Event = UartTx | PinChange | PwmChange | Trap | Hang
 
 
 def decode(kind: int, p: bytes) -> object:
-    """One received frame as an object (Event, ('var', ...), ('sfr', ...), ('error', ...))."""
+    """One received frame as an object: an Event, VarValue, SfrValue, LinkError, or Unknown."""
     if kind == UART_TX:
         t, unit, byte = struct.unpack_from("<QBB", p)
         return UartTx(t, unit, byte)
@@ -200,10 +235,10 @@ def decode(kind: int, p: bytes) -> object:
         return Hang(t, n, p[12:].decode())
     if kind == VAR:
         val, typ = struct.unpack_from("<qB", p)
-        return ("var", p[9:].decode(), val, VAR_TYPES.get(typ, "?"))
+        return VarValue(p[9:].decode(), val, VAR_TYPES.get(typ, "?"))
     if kind == SFR:
         val, addr = struct.unpack_from("<HH", p)
-        return ("sfr", p[4:].decode(), val, addr)
+        return SfrValue(p[4:].decode(), val, addr)
     if kind == ERROR:
-        return ("error", p[0], p[1:].decode(errors="replace"))
-    return ("unknown", kind, p)
+        return LinkError(p[0], p[1:].decode(errors="replace"))
+    return Unknown(kind, p)

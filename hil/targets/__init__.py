@@ -1,6 +1,7 @@
 """Targets the rig runs against, selected by name or by a pyserial URL.
 
-    make_target("sim")                      the simulator, lock-step (hil/targets/sim.py)
+    make_target("sim")                      the simulator: a bench on the engine (sim.py)
+    make_target("sim", bench="motor_bus")   a bench file (fixtures/benches/)
     make_target("pty-sim")                  the simulator in real time behind a pty
     make_target("/dev/ttyUSB0")             a real board (any pyserial URL or device path)
     make_target("socket://127.0.0.1:5000")
@@ -17,20 +18,38 @@ from importlib.metadata import entry_points
 
 from hil.targets.base import (
     ALL_CAPABILITIES,
+    AnalogLevel,
     CapabilityMissing,
+    DutyChange,
+    EncoderMotion,
+    IrqHold,
+    PinLevel,
     StepInputs,
     StepOutputs,
     Target,
     TargetError,
+    TargetNote,
+    TxChunk,
+    UartFault,
+    WireBytes,
 )
 
 __all__ = [
     "ALL_CAPABILITIES",
+    "AnalogLevel",
     "CapabilityMissing",
+    "DutyChange",
+    "EncoderMotion",
+    "IrqHold",
+    "PinLevel",
     "StepInputs",
     "StepOutputs",
     "Target",
     "TargetError",
+    "TargetNote",
+    "TxChunk",
+    "UartFault",
+    "WireBytes",
     "make_target",
     "target_names",
 ]

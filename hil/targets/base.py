@@ -12,6 +12,7 @@ from __future__ import annotations
 
 from abc import ABC, abstractmethod
 from dataclasses import dataclass, field
+from typing import NamedTuple
 
 NS_PER_MS = 1_000_000
 
@@ -57,24 +58,95 @@ class TargetError(RuntimeError):
     """The target failed (process died, port vanished and did not come back, ...)."""
 
 
+class WireBytes(NamedTuple):
+    """Bytes the supervisor puts on the shared RX wire from t_ns (every controller gets them)."""
+
+    t_ns: int
+    data: bytes
+
+
+class UartFault(NamedTuple):
+    """Bytes with line faults ("framing", "parity", "break", "" per byte) at one controller's
+    UART model, from t_ns."""
+
+    mc: int
+    t_ns: int
+    data: bytes
+    flags: tuple[str, ...]
+
+
+class PinLevel(NamedTuple):
+    """A pin of one controller at a level from t_ns (TX pin: 1 driven, 0 three-state)."""
+
+    t_ns: int
+    mc: int
+    pin: str
+    level: int
+
+
+class EncoderMotion(NamedTuple):
+    """Encoder counts spread evenly over [t_ns, t_ns + duration_ns); channels "AB" normal,
+    "A" channel B lost, "" no edges."""
+
+    mc: int
+    t_ns: int
+    counts: int
+    duration_ns: int
+    channels: str = "AB"
+
+
+class AnalogLevel(NamedTuple):
+    """Volts on an ADC input of one controller from t_ns."""
+
+    mc: int
+    t_ns: int
+    channel: int
+    volts: float
+
+
+class IrqHold(NamedTuple):
+    """An interrupt of one controller held off during [t0_ns, t1_ns)."""
+
+    mc: int
+    irq: str
+    t0_ns: int
+    t1_ns: int
+
+
+class TxChunk(NamedTuple):
+    """Bytes a target sent, the first at t_ns; mc -1 when the sender is not known (a port)."""
+
+    t_ns: int
+    mc: int
+    data: bytes
+
+
+class DutyChange(NamedTuple):
+    """A controller's PWM duty (0..1 of the high side) from t_ns."""
+
+    t_ns: int
+    mc: int
+    duty: float
+
+
+class TargetNote(NamedTuple):
+    """A reset, a trap, a reconnection: something the target says (mc -1: the target)."""
+
+    t_ns: int
+    mc: int
+    text: str
+
+
 @dataclass(slots=True)
 class StepInputs:
     """Everything the rig applies to the board's inputs during one step."""
 
-    # Bytes the supervisor puts on the shared RX wire: (start time ns, bytes). Every motor
-    # controller on the wire receives them.
-    wire: list[tuple[int, bytes]] = field(default_factory=list)
-    # Bytes with line faults for one controller's UART model:
-    # (mc index, start ns, bytes, per-byte flags such as "framing", "parity", "break", "").
-    uart_faults: list[tuple[int, int, bytes, tuple[str, ...]]] = field(default_factory=list)
-    # Pin levels: (time ns, mc index, pin name, level 0/1).
-    pins: list[tuple[int, int, str, int]] = field(default_factory=list)
-    # Encoder motion: (mc index, start ns, counts, duration ns).
-    encoder: list[tuple[int, int, int, int]] = field(default_factory=list)
-    # ADC pin volts: (mc index, time ns, channel, volts).
-    adc: list[tuple[int, int, int, float]] = field(default_factory=list)
-    # Interrupt hold-off windows: (mc index, irq name, t0 ns, t1 ns).
-    hold_irq: list[tuple[int, str, int, int]] = field(default_factory=list)
+    wire: list[WireBytes] = field(default_factory=list)
+    uart_faults: list[UartFault] = field(default_factory=list)
+    pins: list[PinLevel] = field(default_factory=list)
+    encoder: list[EncoderMotion] = field(default_factory=list)
+    adc: list[AnalogLevel] = field(default_factory=list)
+    hold_irq: list[IrqHold] = field(default_factory=list)
 
     def clear(self) -> None:
         """Empty every list (the rig reuses one object per step)."""
@@ -90,14 +162,10 @@ class StepInputs:
 class StepOutputs:
     """What the board did during one step, each item time-stamped."""
 
-    # UART TX bytes: (time ns of the first byte, mc index or -1 when unknown, bytes).
-    tx: list[tuple[int, int, bytes]] = field(default_factory=list)
-    # Pin changes: (time ns, mc index, pin name, level). TX pin: level 1 driven, 0 three-state.
-    pins: list[tuple[int, int, str, int]] = field(default_factory=list)
-    # PWM duty: (time ns, mc index, duty 0..1 of the high side).
-    pwm: list[tuple[int, int, float]] = field(default_factory=list)
-    # Resets, traps and other notes of the target: (time ns, mc index, text).
-    notes: list[tuple[int, int, str]] = field(default_factory=list)
+    tx: list[TxChunk] = field(default_factory=list)
+    pins: list[PinLevel] = field(default_factory=list)
+    pwm: list[DutyChange] = field(default_factory=list)
+    notes: list[TargetNote] = field(default_factory=list)
 
     def clear(self) -> None:
         """Empty every list."""

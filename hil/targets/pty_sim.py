@@ -19,7 +19,7 @@ import threading
 import time
 from collections import deque
 
-from hil.targets.base import PIN_EVENTS, SERIAL, StepInputs, StepOutputs, TargetError
+from hil.targets.base import PIN_EVENTS, SERIAL, PinLevel, StepInputs, StepOutputs, TargetError
 from hil.targets.serial_board import SerialBoardTarget
 
 START_TIMEOUT_S = 10.0
@@ -154,7 +154,7 @@ class PtySimTarget(SerialBoardTarget):
         pins = self._pins
         while pins:
             t, pin, level = pins.popleft()
-            outputs.pins.append((min(t, until_ns), 0, pin, level))
+            outputs.pins.append(PinLevel(min(t, until_ns), 0, pin, level))
 
     def _close_target(self) -> None:
         super()._close_target()

@@ -32,10 +32,15 @@ from hil.targets.base import (
     PINS,
     PLANT,
     UART_FAULTS,
+    AnalogLevel,
+    EncoderMotion,
+    IrqHold,
+    PinLevel,
     StepInputs,
     StepOutputs,
     Target,
     TargetError,
+    UartFault,
 )
 from hil.targets.motor_controller import MotorController
 from hil.targets.observer import Observers, RigObserver
@@ -126,8 +131,8 @@ class Rig:
         self._in = StepInputs()
         self._out = StepOutputs()
         self._extra: list[Callable[[int, StepInputs], None]] = []
-        self._faults: list[tuple[int, int, bytes, tuple[str, ...]]] = []
-        self._holds: list[tuple[int, str, int, int]] = []
+        self._faults: list[UartFault] = []
+        self._holds: list[IrqHold] = []
 
     # ------------------------------------------------------------------ life cycle
 
@@ -213,6 +218,20 @@ class Rig:
                 self._step()
         return self.window - start
 
+    def run_until_condition(self, cond, *, timeout_ms: int, what: str = "") -> int:
+        """Run until the engine finds `cond` true (hil/engine/conditions.py: PinState,
+        VarIs, PacketSeen, TxnDone), looked at every 1 ms; returns the ms it took;
+        RigTimeout if it does not hold within timeout_ms. Simulated benches only."""
+        self.target.require(BENCH)
+        start = self.window
+        if not self.target.is_open:
+            self.target.open()
+        self._engine_run((start + timeout_ms) * NS_PER_MS, conds=[cond])
+        sync = self.target.session.last_sync
+        if sync is None or not sync.met:
+            raise RigTimeout(f"{what or cond}: not true after {timeout_ms} ms")
+        return self.window - start
+
     def wait(self, tr, *, timeout_ms: int, what: str = "") -> int:
         """Run until transaction `tr` is done (the engine decides when, in virtual time);
         returns the ms it took; RigTimeout if it is not done in timeout_ms."""
@@ -256,7 +275,7 @@ class Rig:
                 self.target.open()
             self.target.node(mc).uart_send(bytes(data), [_flag_bits(f) for f in flags], at=t)
             return
-        self._faults.append((mc, t, bytes(data), tuple(flags)))
+        self._faults.append(UartFault(mc, t, bytes(data), tuple(flags)))
 
     def hold_irq(self, mc: int, irq: str, t0_ns: int, t1_ns: int) -> None:
         """Hold off a controller's interrupt (e.g. "U1RX") during [t0, t1): a long critical
@@ -267,7 +286,7 @@ class Rig:
                 self.target.open()
             self.target.node(mc).hold_irq(irq, t0_ns, t1_ns)
             return
-        self._holds.append((mc, irq, t0_ns, t1_ns))
+        self._holds.append(IrqHold(mc, irq, t0_ns, t1_ns))
 
     def set_speed(self, mc: MotorController, mm_s: int) -> None:
         """Send a setpoint and remember it (for the trace and the plots)."""
@@ -277,9 +296,9 @@ class Rig:
 
     # ------------------------------------------------------------------ the engine's runs
 
-    def _engine_run(self, until_ns: int, txn: int | None = None) -> None:
+    def _engine_run(self, until_ns: int, txn: int | None = None, conds=None) -> None:
         try:
-            out = self.target.run(until_ns, txn=txn)
+            out = self.target.run(until_ns, txn=txn, conds=conds)
         finally:
             self.window = self.target.now_ns // NS_PER_MS
         self._digest_engine(out)
@@ -392,11 +411,8 @@ class Rig:
         if feeds:
             for i, feed in enumerate(feeds):
                 seg, volts = feed.window(k)
-                if seg.channels == "AB":
-                    inp.encoder.append((i, t0, seg.counts, NS_PER_MS))
-                else:
-                    inp.encoder.append((i, t0, seg.counts, NS_PER_MS, seg.channels))
-                inp.adc.append((i, t0, CURRENT_SENSE_CHANNEL, volts))
+                inp.encoder.append(EncoderMotion(i, t0, seg.counts, NS_PER_MS, seg.channels))
+                inp.adc.append(AnalogLevel(i, t0, CURRENT_SENSE_CHANNEL, volts))
         hb = self.heartbeat
         if hb is not None:
             self._heartbeat(hb, k, t0, inp)
@@ -456,8 +472,8 @@ class Rig:
         if edge is not None:
             fall = edge + hb.pulse_ns
             for i in range(len(self.mcs)):
-                inp.pins.append((edge, i, HEARTBEAT_PIN, 1))
-                inp.pins.append((fall, i, HEARTBEAT_PIN, 0))
+                inp.pins.append(PinLevel(edge, i, HEARTBEAT_PIN, 1))
+                inp.pins.append(PinLevel(fall, i, HEARTBEAT_PIN, 0))
 
     def _sample(self, t1: int) -> None:
         tr = self.trace

@@ -18,7 +18,15 @@ from collections import deque
 
 import serial
 
-from hil.targets.base import SERIAL, StepInputs, StepOutputs, Target, TargetError
+from hil.targets.base import (
+    SERIAL,
+    StepInputs,
+    StepOutputs,
+    Target,
+    TargetError,
+    TargetNote,
+    TxChunk,
+)
 
 DEFAULT_BAUD = 57600
 
@@ -89,8 +97,8 @@ class SerialBoardTarget(Target):
     def _step(self, until_ns: int, inputs: StepInputs, outputs: StepOutputs) -> None:
         if self._failure:
             raise TargetError(self._failure)
-        for _t, data in inputs.wire:
-            self.write(data)
+        for w in inputs.wire:
+            self.write(w.data)
         remaining = (until_ns - self._now_ns()) / 1e9
         if remaining > 0:
             time.sleep(remaining)
@@ -99,10 +107,10 @@ class SerialBoardTarget(Target):
             t, data = rx.popleft()
             # A window collects what arrived by its end; when Python runs late the wall
             # clock is ahead of the rig's, and the bytes still belong to this window.
-            outputs.tx.append((min(t, until_ns), -1, data))
+            outputs.tx.append(TxChunk(min(t, until_ns), -1, data))
         while self._notes:
             t, text = self._notes.popleft()
-            outputs.notes.append((min(t, until_ns), -1, text))
+            outputs.notes.append(TargetNote(min(t, until_ns), -1, text))
 
     # ------------------------------------------------------------------ the port
 

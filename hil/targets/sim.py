@@ -19,6 +19,7 @@ from pathlib import Path
 from hil.emulators.heartbeat import Heartbeat
 from hil.engine import link
 from hil.engine.bench import Bench, BenchError
+from hil.engine.conditions import Condition, TxnDone
 from hil.engine.link import Outputs
 from hil.engine.process import SimCrashed, SimError, build_dir
 from hil.engine.session import BenchSession, NodeHandle, plant_params
@@ -161,11 +162,14 @@ class SimTarget(Target):
         """The node of controller `mc` (0-based): its inputs and outputs, one by one."""
         return self.session.nodes[mc]
 
-    def run(self, until_ns: int, *, txn: int | None = None, check_ns: int = NS_PER_MS) -> Outputs:
-        """Run to until_ns, or until transaction `txn` is done (checked every check_ns)."""
+    def run(self, until_ns: int, *, txn: int | None = None, check_ns: int = NS_PER_MS,
+            conds: list[Condition] | None = None) -> Outputs:
+        """Run to until_ns, or until transaction `txn` is done or one of `conds` holds
+        (looked at every check_ns)."""
         if not self._open:
             raise TargetError(f"target {self.description!r} is not open")
-        conds = [link.cond_txn(txn)] if txn is not None else None
+        wanted = [*(conds or ()), *((TxnDone(txn),) if txn is not None else ())]
+        conds = [c.encode() for c in wanted] or None
         try:
             out = self.session.run_until(until_ns, conds, check_ns if conds else 0,
                                          keep=False)
