@@ -16,9 +16,10 @@ from pathlib import Path
 from hil.capture import run_data
 from hil.capture.rerun_view import write_rrd
 from hil.emulators.heartbeat import Heartbeat
+from hil.engine.bench import Bench
 from hil.fuzz import campaign
 from hil.report import Limits, Measurement, Record, render_table
-from hil.scenario import Scenario, run_scenario
+from hil.scenario import Scenario, ScenarioError, run_scenario
 from hil.targets import make_target
 from hil.targets.base import NS_PER_MS, PLANT
 from hil.targets.capture_observer import CaptureObserver
@@ -94,11 +95,17 @@ def run(
     progress: bool = True,
     id_check: bool = True,
     fuzz_cases: int = 0,
+    bench: str | None = None,
 ) -> Record:
-    """Run one scenario on a fresh rig; write the outputs into `out`; return the record."""
+    """Run one scenario on a fresh rig (on `bench`, a bench file, when given); write the
+    outputs into `out`; return the record."""
     scenario = Scenario.load(scenario_name)
+    if bench is not None and target_spec != "sim":
+        raise ScenarioError(f"--bench {bench}: a bench file runs on the sim target only")
+    if bench is not None:
+        Bench.load(bench)  # a bad bench file is refused before anything is written
     out.mkdir(parents=True, exist_ok=True)
-    opts = {"mcs": scenario.mcs} if target_spec == "sim" else {}
+    opts = ({"bench": bench} if bench else {"mcs": scenario.mcs}) if target_spec == "sim" else {}
     target = make_target(target_spec, **opts)
     observers = []
     cap = _capture(out, target.description, scenario.name) if capture else None
@@ -113,7 +120,10 @@ def run(
     )
     bar = None
     try:
-        rig.start(assign_ids="12"[: scenario.mcs])
+        if len(rig.mcs) < scenario.mcs:
+            raise ScenarioError(f"{scenario.name} needs {scenario.mcs} controller(s); "
+                                f"{target.description} has {len(rig.mcs)}")
+        rig.start(assign_ids="12"[: len(rig.mcs)])
         pre: list[Measurement] = []
         if id_check:
             pre.append(_ids_answer(rig))

@@ -8,6 +8,7 @@ from pathlib import Path
 
 from hil.cli_types import non_negative_int
 from hil.demo import DEFAULT_OUT, run, write_report
+from hil.engine.bench import BenchError
 from hil.scenario import SCENARIOS_DIR, ScenarioError
 from hil.targets.base import CapabilityMissing, TargetError
 
@@ -42,6 +43,8 @@ def add_parser(subparsers: argparse._SubParsersAction) -> None:
     known = ", ".join(sorted(p.stem for p in SCENARIOS_DIR.glob("*.toml")))
     runp.add_argument("scenario", help=f"scenario name or path (known: {known})")
     runp.add_argument("--target", default="sim", help="sim (default), pty-sim or a serial URL")
+    runp.add_argument("--bench", default=None,
+                      help="sim: a bench file to run on (fixtures/benches/NAME.toml or a path)")
     _common(runp)
     runp.set_defaults(func=_run)
 
@@ -57,6 +60,7 @@ def _common(p: argparse.ArgumentParser) -> None:
 def _demo(args: argparse.Namespace) -> int:
     args.scenario = DEMO_SCENARIO
     args.target = "sim"
+    args.bench = None
     return _run(args)
 
 
@@ -70,8 +74,9 @@ def _run(args: argparse.Namespace) -> int:
             capture=not args.no_capture,
             progress=not args.no_progress,
             fuzz_cases=getattr(args, "fuzz_cases", 0),
+            bench=args.bench,
         )
-    except ScenarioError as e:
+    except (ScenarioError, BenchError) as e:
         print(f"hil run: {e}", file=sys.stderr)
         return 2
     except (TargetError, CapabilityMissing) as e:

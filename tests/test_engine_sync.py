@@ -93,3 +93,28 @@ def test_a_bench_file_drives_the_rig_like_the_default_bench():
         assert all(len(mc.polls) >= 9 for mc in rig.mcs)
     finally:
         rig.close()
+
+
+def test_hil_run_measures_a_scenario_on_a_bench_file(tmp_path):
+    import subprocess
+    import sys
+
+    out = tmp_path / "out"
+    proc = subprocess.run([sys.executable, "-m", "hil.cli", "run", "load_step", "--bench",
+                           "photo1_bench", "--out", str(out), "--no-progress", "--no-plot"],
+                          capture_output=True, text=True, timeout=120)
+    assert proc.returncode == 0, proc.stdout + proc.stderr
+    assert "bench photo1_bench" in (out / "report.txt").read_text()
+
+
+def test_hil_run_refuses_an_unknown_bench_before_writing_anything(tmp_path):
+    import subprocess
+    import sys
+
+    out = tmp_path / "out"
+    proc = subprocess.run([sys.executable, "-m", "hil.cli", "run", "load_step", "--bench",
+                           "nosuch", "--out", str(out)], capture_output=True, text=True,
+                          timeout=60)
+    assert proc.returncode == 2
+    assert "no bench 'nosuch'" in proc.stderr and "known benches: " in proc.stderr
+    assert not out.exists()
