@@ -85,3 +85,23 @@ def test_a_condition_the_engine_cannot_parse_is_a_link_error():
         with pytest.raises(SimLinkError, match="malformed condition"):
             s.run_for(1_000_000, conds=[bad])
         s.run_for(1_000_000)  # the link is still in step
+
+
+def test_missed_heartbeat_periods_are_missed_by_the_firmware_and_lost_after_five(rig, mc):
+    rig.set_speed(mc, 150)
+    rig.run_ms(200)
+    first = rig.now_ms + 2
+    rig.heartbeat.miss(first, 3)  # three missed beats: short of the 5 ms loss
+    rig.run_ms(20)
+    assert mc.var("hb_lost") == 0 and mc.var("status") == 0
+    rig.heartbeat.miss(rig.now_ms + 2, 8)  # eight: lost, the bridge off, -40 latched
+    took = rig.run_until_condition(VarIs(mc.index, "hb_lost", "==", 1), timeout_ms=30)
+    assert 6 <= took <= 9
+    assert mc.read_status() == STATUS["heartbeat_lost"]
+
+
+def test_a_heartbeat_gap_in_the_past_is_refused(rig):
+    rig.run_ms(10)
+    with pytest.raises(TargetError, match="is already queued"):
+        rig.heartbeat.miss(3, 2)
+        rig.run_ms(1)

@@ -14,7 +14,6 @@ test of one MCU reads the same whether it runs alone or on a bench of three.
 from __future__ import annotations
 
 import math
-from pathlib import Path
 
 from hil.engine import link
 from hil.engine.bench import Bench, BenchError
@@ -349,10 +348,3 @@ def _wire(bench: Bench, eng: EngineProcess) -> None:
         eng.queue(link.net(idx(src), pin, [(idx(n), p) for n, _, p in
                                            (s.partition(".") for s in net.sinks)]))
     # Errors in the wiring come back with START.
-
-
-def object_path(firmware: str) -> Path:
-    """Where a firmware's node object is."""
-    from hil.engine.process import node_object
-
-    return node_object(firmware)
