@@ -23,6 +23,7 @@ from dataclasses import dataclass, field
 from hil.emulators.heartbeat import HEARTBEAT_PIN, Heartbeat
 from hil.emulators.plant_feed import CURRENT_SENSE_CHANNEL, NEUTRAL_DUTY, PlantFeed
 from hil.emulators.supervisor_bus import CHIP_SELECT_PIN, TX_ENABLE_PIN, SupervisorBus
+from hil.engine import link
 from hil.sim import link as v1
 from hil.targets.base import (
     BENCH,
@@ -118,16 +119,17 @@ class Rig:
         self.pin_log: deque[tuple[int, int, str, int]] = deque(maxlen=LOG_SIZE)
         self.duty = [NEUTRAL_DUTY] * n
         self._pwm_log: deque[tuple[int, int, float]] = deque(maxlen=LOG_SIZE)
-        self._pwm_raw: list = []  # engine runs whose PWM records are not unpacked yet
+        self._pwm_raw: list[bytes] = []  # PWM records of engine runs, not unpacked yet
+        self._pwm_pending = 0
         self.notes: list[tuple[int, int, str]] = []
         self.setpoints = [0] * n
         self._setpoint_log: list[tuple[int, int, int]] = []  # (t ns, mc, mm/s)
         self.trace = Trace() if trace else None
         if self.trace is not None:
             self.trace.reset(n)
-        # With a trace on a simulated bench: every plant step the engine made (its inputs and
-        # the state after it), for the check against the Python model.
-        self.plant_steps: list = []
+        # With a trace on a simulated bench: the plant steps the engine made (their inputs and
+        # the state after them), the last LOG_SIZE, for the check against the Python model.
+        self.plant_steps: deque = deque(maxlen=LOG_SIZE)
         self._in = StepInputs()
         self._out = StepOutputs()
         self._extra: list[Callable[[int, StepInputs], None]] = []
@@ -312,7 +314,12 @@ class Rig:
             if 0 <= i < len(self.duty):
                 self.duty[i] = rec.duty
         if last:
-            self._pwm_raw.append(out)
+            # Kept packed until someone reads pwm_log; unpacked into the bounded log anyway
+            # once as many records as it holds are waiting, so a long run keeps its memory.
+            self._pwm_raw.append(out.raw(link.PWM))
+            self._pwm_pending += out.count(link.PWM)
+            if self._pwm_pending > LOG_SIZE:
+                self.pwm_log  # noqa: B018
         events: list[tuple[int, int, Callable, tuple]] = []
         obs = self.observers
         for p in out.pins:
@@ -378,10 +385,12 @@ class Rig:
     @property
     def pwm_log(self) -> deque[tuple[int, int, float]]:
         """Every PWM duty change (time ns, controller, duty), the last LOG_SIZE of them."""
-        for out in self._pwm_raw:
-            for w in out.pwm:
+        for raw in self._pwm_raw:
+            for rec in link.PWM_REC.iter_unpack(raw):
+                w = link.PwmRecord._make(rec)
                 self._pwm_log.append((w.t_ns, w.node, w.duty))
         self._pwm_raw.clear()
+        self._pwm_pending = 0
         return self._pwm_log
 
     # ------------------------------------------------------------------ the window
