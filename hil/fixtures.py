@@ -6,6 +6,7 @@ an unknown name is answered with the names that exist.
 
 from __future__ import annotations
 
+import tomllib
 from pathlib import Path
 
 FIXTURES = Path(__file__).resolve().parent.parent / "fixtures"
@@ -32,3 +33,15 @@ def find(kind: str, name_or_path: str | Path) -> tuple[Path, str | None]:
     names = ", ".join(known(kind)) or "none"
     what = {"benches": "bench"}.get(kind, kind[:-1])
     return path, f"no {what} {str(name_or_path)!r} ({path}); known {kind}: {names}"
+
+
+def read(kind: str, name_or_path: str | Path, error: type[Exception]) -> tuple[Path, dict]:
+    """The file a name or path means, parsed as TOML; `error` (the caller's exception class)
+    names the file and what is wrong when it is missing or not TOML."""
+    path, missing = find(kind, name_or_path)
+    if missing:
+        raise error(missing)
+    try:
+        return path, tomllib.loads(path.read_text(encoding="utf-8"))
+    except tomllib.TOMLDecodeError as e:
+        raise error(f"{path}: {e}") from None

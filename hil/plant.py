@@ -13,7 +13,6 @@ current, the shaft coasts. Parameter sets live in fixtures/plants/*.toml.
 from __future__ import annotations
 
 import math
-import tomllib
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -59,10 +58,7 @@ class PlantParams:
     @classmethod
     def load(cls, name_or_path: str | Path) -> PlantParams:
         """Read a parameter set by name (fixtures/plants/NAME.toml) or by path."""
-        path, missing = fixtures.find("plants", name_or_path)
-        if missing:
-            raise FileNotFoundError(missing)
-        raw = tomllib.loads(path.read_text(encoding="utf-8"))
+        path, raw = fixtures.read("plants", name_or_path, FileNotFoundError)
         m, d, c, ld = raw["motor"], raw["drive"], raw["current_sense"], raw.get("load", {})
         return cls(
             name=raw.get("name", path.stem),

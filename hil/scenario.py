@@ -21,7 +21,6 @@ Measurements come from what the supervisor sees: the speed of every `A` reply (1
 from __future__ import annotations
 
 import math
-import tomllib
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -125,13 +124,7 @@ class Scenario:
     @classmethod
     def load(cls, name_or_path: str | Path) -> Scenario:
         """Read fixtures/scenarios/NAME.toml or a path; ScenarioError says what is wrong."""
-        path, missing = fixtures.find("scenarios", name_or_path)
-        if missing:
-            raise ScenarioError(missing)
-        try:
-            raw = tomllib.loads(path.read_text(encoding="utf-8"))
-        except tomllib.TOMLDecodeError as e:
-            raise ScenarioError(f"{path}: {e}") from None
+        path, raw = fixtures.read("scenarios", name_or_path, ScenarioError)
         steps = raw.get("step", [])
         if not steps:
             raise ScenarioError(f"{path}: no [[step]] entries")

@@ -26,7 +26,6 @@ from __future__ import annotations
 
 import difflib
 import math
-import tomllib
 from dataclasses import dataclass, field, fields
 from pathlib import Path
 
@@ -165,13 +164,7 @@ class Bench:
     @classmethod
     def load(cls, name_or_path: str | Path) -> Bench:
         """Read fixtures/benches/NAME.toml or a path; BenchError says what is wrong."""
-        path, missing = fixtures.find("benches", name_or_path)
-        if missing:
-            raise BenchError(missing)
-        try:
-            raw = tomllib.loads(path.read_text(encoding="utf-8"))
-        except tomllib.TOMLDecodeError as e:
-            raise BenchError(f"{path}: {e}") from None
+        path, raw = fixtures.read("benches", name_or_path, BenchError)
         bench = _parse(raw, path)
         bench.check()
         return bench
