@@ -141,22 +141,32 @@ def _parse_meta(items: list[str] | None) -> dict[str, str]:
 
 
 def cmd_capture(args: argparse.Namespace) -> int:
-    """Record serial ports until Ctrl-C, SIGTERM, --duration, or every port has closed."""
+    """Record serial ports and CAN buses until Ctrl-C, SIGTERM, --duration, or every port
+    and bus has ended."""
+    from hil.can.capture import CanCapture, CanSpec, CanSpecError, Sources
     from hil.capture.live_view import LiveView
-    from hil.capture.serial_capture import PortSpec, run_capture
+    from hil.capture.serial_capture import PortSpec, SerialCapture, record
 
-    if not args.port:
-        return _fail("capture: give at least one --port URL (or use `hil capture repair`)")
+    ports = args.port or []
+    if not ports and not args.can:
+        return _fail("capture: give at least one --port URL or --can INTERFACE:CHANNEL "
+                     "(or use `hil capture repair`)")
     if not args.output:
         return _fail("capture: give the output file with -o run.mcap")
-    n = len(args.port)
+    n = len(ports)
     if n > 2:
         return _fail("capture: at most two --port (e.g. both directions of one bus)")
+    if not ports:
+        for opt in ("direction", "bus", "node"):
+            if getattr(args, opt):
+                return _fail(f"capture: --{opt} is per --port; a CAN bus is recorded as bus "
+                             "CHANNEL, its direction read from each frame's identifier")
     from hil.targets import check_port
 
     try:
-        for url in args.port:
+        for url in ports:
             check_port(url, f"--port {url}")
+        can_specs = [CanSpec.parse(text) for text in args.can or []]
     except ValueError as e:
         return _fail(f"capture: {e}")
     problem = _output_problem("-o", args.output)
@@ -165,7 +175,7 @@ def cmd_capture(args: argparse.Namespace) -> int:
     try:
         dirs = _per_port(
             args.direction, n, ["reply"] if n == 1 else ["request", "reply"], "direction"
-        )
+        )[:n]
         buses = _per_port(args.bus, n, ["mc"] * n, "bus")
         nodes = _per_port(args.node, n, ["mc"] * n, "node")
         meta = _parse_meta(args.meta)
@@ -176,37 +186,58 @@ def cmd_capture(args: argparse.Namespace) -> int:
             "capture: both ports would record the same bus and direction; "
             "give --direction request --direction reply (or different --bus)"
         )
-    specs = [
-        PortSpec(u, b, d, nd) for u, b, d, nd in zip(args.port, buses, dirs, nodes, strict=True)
-    ]
+    clash = sorted(set(buses) & {s.channel for s in can_specs})
+    if clash:
+        return _fail(f"capture: bus {clash[0]!r} is both a --bus of a port and a --can "
+                     "channel; give the port another --bus")
+    specs = [PortSpec(u, b, d, nd) for u, b, d, nd in zip(ports, buses, dirs, nodes, strict=True)]
+    # Everything opens before the output is touched: a port or bus that does not open
+    # leaves it as it was.
+    serial_cap = can_cap = None
+    try:
+        if specs:
+            serial_cap = SerialCapture(specs, args.baud, None)
+        if can_specs:
+            can_cap = CanCapture(can_specs)
+    except (OSError, ValueError) as e:  # serial.SerialException is an OSError
+        if serial_cap is not None:
+            serial_cap.close()
+        return _fail(f"capture: {e}")
+    parts = [c for c in (serial_cap, can_cap) if c is not None]
+    source = parts[0] if len(parts) == 1 else Sources(parts)
+    target = "+".join(name for name, c in (("serial", serial_cap), ("can", can_cap)) if c)
+    run_meta: dict[str, object] = {"target": target}
+    if serial_cap is not None:
+        run_meta.update(ports=" ".join(s.url for s in specs), baud=args.baud)
+    if can_cap is not None:
+        run_meta["can"] = " ".join(s.text for s in can_specs)
+    run_meta.update(meta)
     stop = threading.Event()
 
-    def on_signal(signum, frame):  # noqa: ARG001 - signal handler signature
+    def on_signal(signum: int, frame: object) -> None:  # noqa: ARG001 - handler signature
         stop.set()
 
     old = {s: signal.signal(s, on_signal) for s in (signal.SIGINT, signal.SIGTERM)}
     try:
         view = None if args.quiet else LiveView(sys.stdout)
-        result = run_capture(
-            specs,
-            args.baud,
-            args.output,
-            stop=stop,
-            duration_s=args.duration,
-            metadata=meta,
-            view=view,
-        )
-    except (OSError, ValueError) as e:
+        done = record(source, args.output, run_meta, stop=stop, duration_s=args.duration,
+                      view=view)
+    except (OSError, ValueError, CanSpecError) as e:
         return _fail(f"capture: {e}")
     finally:
         for s, h in old.items():
             signal.signal(s, h)
-    for url, err in result.errors:
-        print(f"hil: capture: {url}: {err}", file=sys.stderr)
-    total = sum(result.bytes.values())
+    errors = (serial_cap.errors if serial_cap else []) + (can_cap.errors if can_cap else [])
+    for where, err in errors:
+        print(f"hil: capture: {where}: {err}", file=sys.stderr)
+    what = []
+    if serial_cap is not None:
+        what.append(f"{sum(r.bytes for r in serial_cap.readers)} bytes")
+    if can_cap is not None:
+        what.append(f"{sum(can_cap.frames.values())} CAN frames")
     print(
-        f"capture: {total} bytes, {result.messages} messages, {result.chunks} chunks "
-        f"in {result.seconds:.1f} s -> {result.path}",
+        f"capture: {', '.join(what)}, {done.messages} messages, {done.chunks} chunks "
+        f"in {done.seconds:.1f} s -> {done.path}",
         file=sys.stderr,
     )
     return 0
@@ -445,15 +476,23 @@ def add_parser(subparsers) -> None:
     """Register capture, tap, decode, stats, view and export on the `hil` subparsers."""
     cap = subparsers.add_parser(
         "capture",
-        help="record serial lines to MCAP (or: capture repair)",
-        description="Record one or two serial lines (pyserial URLs) to an MCAP file, with a live "
-        "decoded view. Stops on Ctrl-C, SIGTERM, --duration or when every port closes.",
+        help="record serial lines and CAN buses to MCAP (or: capture repair)",
+        description="Record one or two serial lines (pyserial URLs) and any CAN buses "
+        "(python-can) to an MCAP file, with a live decoded view. Stops on Ctrl-C, SIGTERM, "
+        "--duration or when every port and bus has ended. docs/capture.md.",
     )
     cap.add_argument(
         "--port",
         action="append",
         metavar="URL",
         help="/dev/ttyUSB0, socket://127.0.0.1:PORT, loop://",
+    )
+    cap.add_argument(
+        "--can",
+        action="append",
+        metavar="INTERFACE:CHANNEL",
+        help="a CAN bus by python-can interface and channel (socketcan:can0, virtual:vcan0); "
+        "repeatable; recorded as bus CHANNEL",
     )
     cap.add_argument("--baud", type=positive_int, default=57600, help="line rate (default 57600)")
     cap.add_argument("-o", "--output", metavar="RUN.mcap")
