@@ -6,9 +6,10 @@ from __future__ import annotations
 import pytest
 from dspid_support import MS, DsPid
 
+from hil.odometry import mm_per_count
 from protocol.commands import mc as cmds
 
-MM_PER_COUNT = 0.005061455  # the Rino wheel, BRIEF 5 (the firmware's default Kvel)
+MM_PER_COUNT = mm_per_count("rino")  # the wheel the firmware's default Kvel is made for
 
 
 @pytest.fixture

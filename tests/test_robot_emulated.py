@@ -17,6 +17,7 @@ import pytest
 from hil.engine import link
 from hil.engine.bench import Bench, BenchError
 from hil.engine.process import EngineProcess, SimLinkError
+from hil.odometry import mm_per_count
 from hil.report import Limits
 from hil.robot.driver import MOTORS_RUN, RobotDriver, RobotError
 
@@ -25,7 +26,7 @@ BENCH = "robot_emulated"
 MS = 1_000_000
 OP_EQ = 0
 WHEELBASE_MM = 185.2  # fixtures/robots/rino.toml, nominal = actual
-MM_PER_COUNT = 0.005061455
+MM_PER_COUNT = mm_per_count("rino")
 
 
 @pytest.fixture

@@ -17,11 +17,12 @@ import struct
 from pathlib import Path
 
 from hil.capture.recorder import Recorder
+from hil.odometry import mm_per_count
 from protocol.catalog import default as catalog
 
 NS = 1_000_000_000
 BYTE_NS = 10 * NS // 57600  # one 8N1 character at 57600 baud
-MM_PER_COUNT = 0.005061455
+MM_PER_COUNT = mm_per_count("rino")
 AXLE_MM = 185.2
 
 
