@@ -1,6 +1,6 @@
 """`python -m protocol`: encode packets, decode byte streams, list the catalogue.
 
-Contracts (BRIEF section 7, docs/protocol.md "Tools"): `encode` prints one packet as lowercase
+Contracts (docs/protocol.md, "Tools"): `encode` prints one packet as lowercase
 hex; `decode --json` prints one JSON line per event; bad input is reported on stderr with what,
 where and how to fix it, and exit status 2.
 """

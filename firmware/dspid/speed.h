@@ -21,7 +21,9 @@
 #define SPEED_TMR2_PRESCALE 8
 #define SPEED_TMR2_HZ (PROTO_FCY_HZ / SPEED_TMR2_PRESCALE)
 #define SPEED_COUNTS_PER_PERIOD 4           /* IC on QEA rising edges, QEI in 4x mode */
-#define SPEED_RINO_PM_PER_COUNT 5061455LL   /* 0.005061455 mm per count (BRIEF 5), picometres */
+/* The Rino wheel: pi x 58 mm / (300 cpr x 4 x 30:1) = 0.005061455 mm per count, in picometres
+ * (docs/dspid.md "Speed"; the Python side: hil/odometry.py mm_per_count, checked against it). */
+#define SPEED_RINO_PM_PER_COUNT 5061455LL
 /* mm/s = Kvel / period[TMR2 ticks]: Kvel = mm per period * TMR2 ticks per second = 74634. */
 #define SPEED_KVEL_DEFAULT ((int32_t)((SPEED_COUNTS_PER_PERIOD * SPEED_RINO_PM_PER_COUNT * \
                                        (long long)SPEED_TMR2_HZ + 500000000LL) / 1000000000LL))

@@ -10,8 +10,9 @@ Checks (each failure names one):
              wherever it is sure it is 0 (windows around each change are not judged);
 * `hbridge`  the same for the H-bridge enable (RE2): off after heartbeat loss or overload,
              on again after recovery, on otherwise;
-* `alive`    LED1 (RE3) keeps blinking 200 ms on / 800 ms off (BRIEF §3) — a firmware that
-             hangs or resets stops it. Crashes and hangs of the process are the campaign's.
+* `alive`    LED1 (RE3) keeps blinking 200 ms on / 800 ms off (docs/dspid.md, "Status and
+             LEDs") — a firmware that hangs or resets stops it. Crashes and hangs of the
+             process are the campaign's.
 """
 
 from __future__ import annotations
