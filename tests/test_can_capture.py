@@ -70,18 +70,18 @@ def _passes(filters: list[dict[str, Any]], can_id: int, extended: bool = False) 
 
 
 @pytest.mark.parametrize("base", [0x600, 0x601, 0x5F3, 0x000, 0x7E0])
-def test_the_filters_pass_exactly_the_mappings_32_identifiers(base):
+def test_the_filters_pass_exactly_the_mappings_32_identifiers(base: int) -> None:
     filters = identifier_filters(base)
     passed = [i for i in range(0x800) if _passes(filters, i)]
     assert passed == list(range(base, base + 32))
     assert not any(_passes(filters, i, extended=True) for i in range(base, base + 32))
 
 
-def test_the_default_base_needs_one_filter():
+def test_the_default_base_needs_one_filter() -> None:
     assert identifier_filters() == [{"can_id": 0x600, "can_mask": 0x7E0, "extended": False}]
 
 
-def test_a_base_whose_identifiers_do_not_fit_eleven_bits_is_refused():
+def test_a_base_whose_identifiers_do_not_fit_eleven_bits_is_refused() -> None:
     with pytest.raises(ValueError, match="must fit 11 bits"):
         identifier_filters(0x7F0)
 
@@ -126,7 +126,7 @@ def _traffic(channel: str, path: Path, done: threading.Event, sent: dict[int, li
 
 
 def test_hil_capture_can_records_every_frame_and_the_packets_it_carries(
-        channel, tmp_path, capsys):
+        channel: str, tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
     path = tmp_path / "can.mcap"
     done = threading.Event()
     sent: dict[int, list[bytes]] = defaultdict(list)
@@ -164,7 +164,8 @@ def test_hil_capture_can_records_every_frame_and_the_packets_it_carries(
     assert meta["firmware_version"] == "dsPID 1.0"
 
 
-def test_a_can_bus_and_a_serial_port_go_into_one_file_until_the_duration(channel, tmp_path):
+def test_a_can_bus_and_a_serial_port_go_into_one_file_until_the_duration(
+        channel: str, tmp_path: Path) -> None:
     path = tmp_path / "both.mcap"
     t0 = time.monotonic()
     status = main(["capture", "--port", "loop://", "--bus", "uart1", "--can",
@@ -188,7 +189,8 @@ def _fail(argv: list[str], capsys) -> str:
     (":vcan0", "write INTERFACE:CHANNEL"),
     ("nosuchcan:vcan0", "python-can has no interface 'nosuchcan'; it knows"),
 ])
-def test_a_bad_can_spec_exits_2_and_writes_nothing(spec, says, tmp_path, capsys):
+def test_a_bad_can_spec_exits_2_and_writes_nothing(
+        spec: str, says: str, tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
     out = tmp_path / "x.mcap"
     err = _fail(["capture", "--can", spec, "-o", str(out), "--quiet"], capsys)
     assert says in err and "virtual" in err
@@ -196,7 +198,8 @@ def test_a_bad_can_spec_exits_2_and_writes_nothing(spec, says, tmp_path, capsys)
 
 
 def test_a_bus_that_does_not_open_exits_2_and_leaves_the_output_as_it_was(
-        channel, tmp_path, capsys, monkeypatch):
+        channel: str, tmp_path: Path, capsys: pytest.CaptureFixture[str], monkeypatch:
+        pytest.MonkeyPatch) -> None:
     out = tmp_path / "old.mcap"
     out.write_bytes(b"an earlier capture")
     opened: list[can.BusABC] = []
@@ -218,13 +221,15 @@ def test_a_bus_that_does_not_open_exits_2_and_leaves_the_output_as_it_was(
     assert sorted(p.name for p in tmp_path.iterdir()) == ["old.mcap"]
 
 
-def test_two_buses_on_one_channel_name_are_refused(channel, tmp_path, capsys):
+def test_two_buses_on_one_channel_name_are_refused(
+        channel: str, tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
     err = _fail(["capture", "--can", f"virtual:{channel}", "--can", f"virtual:{channel}",
                  "-o", str(tmp_path / "x.mcap")], capsys)
     assert "its own channel" in err
 
 
-def test_port_options_without_a_port_are_refused(channel, tmp_path, capsys):
+def test_port_options_without_a_port_are_refused(
+        channel: str, tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
     err = _fail(["capture", "--can", f"virtual:{channel}", "--bus", "mc",
                  "-o", str(tmp_path / "x.mcap")], capsys)
     assert "--bus is per --port" in err
@@ -234,7 +239,7 @@ def test_port_options_without_a_port_are_refused(channel, tmp_path, capsys):
 
 
 def test_a_bus_that_fails_while_recorded_ends_the_capture_with_the_file_complete(
-        channel, tmp_path):
+        channel: str, tmp_path: Path) -> None:
     cap = CanCapture([CanSpec("virtual", channel)])
     bus = cap.buses[0]
     sender = can.Bus(interface="virtual", channel=channel)
@@ -266,7 +271,7 @@ def test_a_bus_that_fails_while_recorded_ends_the_capture_with_the_file_complete
     assert speeds == [300]
 
 
-def test_can_spec_parse_keeps_a_channel_with_colons():
+def test_can_spec_parse_keeps_a_channel_with_colons() -> None:
     assert CanSpec.parse("slcan:/dev/ttyACM0:115200") == CanSpec("slcan", "/dev/ttyACM0:115200")
     with pytest.raises(CanSpecError):
         CanSpec.parse("virtual")

@@ -23,7 +23,7 @@ def tracked_files() -> list[Path]:
         out = subprocess.run(["git", "ls-files", "-z"], cwd=ROOT, capture_output=True,
                              check=True, timeout=60).stdout
         return [ROOT / p for p in out.decode().split("\0") if p]
-    found = []
+    found: list[Path] = []
     for folder, dirs, files in os.walk(ROOT):
         dirs[:] = [d for d in dirs if d not in NOT_TRACKED]
         found.extend(Path(folder) / f for f in files)
@@ -42,7 +42,7 @@ def mentions(path: Path) -> list[str]:
             enumerate(text.decode("utf-8", "replace").splitlines(), 1) if FORBIDDEN.search(line)]
 
 
-def test_no_tracked_file_cites_a_document_outside_the_repository():
+def test_no_tracked_file_cites_a_document_outside_the_repository() -> None:
     files = [p for p in tracked_files() if p.resolve() != THIS]
     assert len(files) > 100  # the listing worked
     found = {str(p.relative_to(ROOT)): m for p in files if (m := mentions(p))}
@@ -51,7 +51,7 @@ def test_no_tracked_file_cites_a_document_outside_the_repository():
         f"{found}")
 
 
-def test_the_check_finds_such_a_citation(tmp_path):
+def test_the_check_finds_such_a_citation(tmp_path: Path) -> None:
     sample = tmp_path / "speed.h"
     sample.write_text("#define X 1  /* the Rino wheel (" + "BRIEF" + " 5) */\n"
                       "/* in brief: fine */\n# see " + "STYLE" + ".md\n")

@@ -20,6 +20,9 @@ from hil.odometry import (
     sample_edge_ns,
 )
 from hil.plant import PlantParams
+from hil.report import Limits
+from hil.targets.motor_controller import MotorController
+from hil.targets.rig import Rig
 from protocol.commands import mc as cmds
 from protocol.packet import Packet
 
@@ -29,20 +32,20 @@ LEAD = 20_000  # the heartbeat's rising edge, 20 µs before each millisecond
 A_REPLY_NS = 13 * 173_611  # an `A` reply (13 bytes) at 57600 baud
 
 
-def test_mm_per_count_is_the_rino_wheel_from_its_plant_parameters():
+def test_mm_per_count_is_the_rino_wheel_from_its_plant_parameters() -> None:
     assert mm_per_count() == pytest.approx(math.pi * 58 / (300 * 4 * 30), rel=1e-12)
     assert mm_per_count("rino") == PlantParams.load("rino").mm_per_count
     assert round(mm_per_count(), 9) == 0.005061455
     assert counts_to_mm(-36_000) == pytest.approx(-math.pi * 58)  # one wheel turn backwards
 
 
-def test_the_firmwares_default_kvel_uses_the_same_mm_per_count():
+def test_the_firmwares_default_kvel_uses_the_same_mm_per_count() -> None:
     header = (ROOT / "firmware" / "dspid" / "speed.h").read_text()
     (pm,) = re.findall(r"#define SPEED_RINO_PM_PER_COUNT (\d+)LL", header)
     assert int(pm) == round(mm_per_count("rino") * 1e9)
 
 
-def test_the_plant_and_the_robot_file_agree_on_the_wheel():
+def test_the_plant_and_the_robot_file_agree_on_the_wheel() -> None:
     robot = tomllib.loads((fixtures.directory("robots") / "rino.toml").read_text())
     assert PlantParams.load("rino").wheel_diameter_mm == robot["nominal"]["wheel_diameter_mm"]
 
@@ -55,13 +58,13 @@ def _read(end_ns: int, reply_start_ns: int) -> Transaction:
     return tr
 
 
-def test_a_reply_taken_before_the_next_beat_stops_at_the_beat_before_the_request():
+def test_a_reply_taken_before_the_next_beat_stops_at_the_beat_before_the_request() -> None:
     # request ends at 690.868 ms, the reply starts 17 µs later: the 689.980 ms beat
     edge = sample_edge_ns(_read(690_868_055, 690_885_055), A_REPLY_NS, LEAD)
     assert edge == 691 * MS - MS - LEAD
 
 
-def test_a_reply_taken_after_a_beat_stops_at_that_beat():
+def test_a_reply_taken_after_a_beat_stops_at_that_beat() -> None:
     # the main loop was busy: the reply starts 141 µs after the request, past the 1420.980 beat
     edge = sample_edge_ns(_read(1_420_868_055, 1_421_009_000), A_REPLY_NS, LEAD)
     assert edge == 1421 * MS - LEAD
@@ -71,7 +74,8 @@ def test_a_reply_taken_after_a_beat_stops_at_that_beat():
 
 
 @pytest.mark.needs("plant")
-def test_the_odometry_matches_the_encoder_at_the_sample_not_at_the_read(rig, mc, limits):
+def test_the_odometry_matches_the_encoder_at_the_sample_not_at_the_read(
+        rig: Rig, mc: MotorController, limits: Limits) -> None:
     tol = limits["closed_loop"]["odometry_error"]
     rig.set_speed(mc, 250)
     rig.run_ms(400)
@@ -83,16 +87,17 @@ def test_the_odometry_matches_the_encoder_at_the_sample_not_at_the_read(rig, mc,
         c = compare_odometry(mc)
         errors.append(c.error_counts)
         naive.append(mc.line.counts_total - mc.plant.encoder.counts_out)
-        assert c.sample_ns < c.read.reply_ns and c.read.end_ns - MS < c.sample_ns
+        end, reply = c.read.end_ns, c.read.reply_ns
+        assert end is not None and reply is not None and end - MS < c.sample_ns < reply
     assert all(tol.check(e) for e in errors), (errors, tol.describe())
-    # Against the encoder now the odometry lacks 1..10 ms of travel (49 counts/ms here).
+    # Against the encoder now the odometry lacks 1..13 ms of travel (49 counts/ms here).
     assert min(abs(n) for n in naive) > 10 * max(abs(tol.low or 0), abs(tol.high or 0))
     assert c.error_mm == pytest.approx(c.error_counts * mm_per_count("rino"))
 
 
 @pytest.mark.needs("plant")
 @pytest.mark.rig(poll=False)
-def test_there_is_nothing_to_compare_before_the_first_read(rig, mc):
+def test_there_is_nothing_to_compare_before_the_first_read(rig: Rig, mc: MotorController) -> None:
     with pytest.raises(ValueError, match="has not answered an A or P yet"):
         compare_odometry(mc)
     mc.read_counts()

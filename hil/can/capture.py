@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import time
 from collections import deque
+from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import Any, Protocol
 
@@ -241,8 +242,8 @@ class Source(Protocol):
 class Sources:
     """Several sources recorded into one file as one (serial ports and CAN buses)."""
 
-    def __init__(self, sources: list[Source]) -> None:
-        self.sources = sources
+    def __init__(self, sources: Sequence[Source]) -> None:
+        self.sources = list(sources)
 
     def attach(self, recorder: Recorder) -> None:
         """Attach every source."""
