@@ -23,8 +23,8 @@ if TYPE_CHECKING:
 
 NS_PER_MS = 1_000_000
 # The shortest time from a request's last byte to its reply's first byte on the simulator
-# (14-25 µs; longer when the main loop is busy): the counts are taken at least this long
-# before the reply starts.
+# (14-25 µs, up to 140 µs when the main loop is busy): the counts are taken at least this
+# long before the reply starts.
 FIRMWARE_TURNAROUND_NS = 14_000
 _COUNT_READS = (ord("A"), ord("P"))
 

@@ -90,7 +90,7 @@ def test_the_odometry_matches_the_encoder_at_the_sample_not_at_the_read(
         end, reply = c.read.end_ns, c.read.reply_ns
         assert end is not None and reply is not None and end - MS < c.sample_ns < reply
     assert all(tol.check(e) for e in errors), (errors, tol.describe())
-    # Against the encoder now the odometry lacks 1..13 ms of travel (49 counts/ms here).
+    # Against the encoder now the odometry lacks 4..13 ms of travel (49 counts/ms here).
     assert min(abs(n) for n in naive) > 10 * max(abs(tol.low or 0), abs(tol.high or 0))
     assert c.error_mm == pytest.approx(c.error_counts * mm_per_count("rino"))
 
