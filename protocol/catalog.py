@@ -221,9 +221,16 @@ def load(path: Path | str = CATALOG_PATH) -> Catalog:
             raise CatalogError(f"{path}: [protocol] lacks {key!r}")
     if not 1 <= consts["max_rx_buff"] <= 255:
         raise CatalogError(f"{path}: max_rx_buff must be 1..255 (it travels in one byte)")
-    q = consts.get("rx_queue_size", 0)
-    if q & (q - 1) or q < 2:
-        raise CatalogError(f"{path}: rx_queue_size must be a power of two >= 2")
+    for key in ("rx_queue_size", "mc_tx_buffer_size"):
+        q = consts.get(key, 0)
+        if not isinstance(q, int) or q & (q - 1) or q < 2:
+            raise CatalogError(f"{path}: [protocol] {key} must be a power of two >= 2 (the "
+                               "firmware wraps its indices with a mask)")
+    for key in ("mc_current_limit_ma", "mc_current_limit_ms"):
+        v = consts.get(key)
+        if not isinstance(v, int) or not 0 < v <= 32767:
+            raise CatalogError(f"{path}: [protocol] {key} must be an integer 1..32767 (the "
+                               "firmware keeps it in 16 bits)")
     max_data = consts["max_rx_buff"] - 1
 
     statuses = tuple(

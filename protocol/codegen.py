@@ -57,6 +57,9 @@ def c_header(cat: Catalog) -> str:
         f"#define PROTO_SUPERVISOR_I2C_ADDRESS 0x{k['supervisor_i2c_address']:02X}u",
         f"#define PROTO_HEARTBEAT_PERIOD_US {k['heartbeat_period_us']}",
         f"#define PROTO_HEARTBEAT_LOST_MS {k['heartbeat_lost_ms']}",
+        f"#define PROTO_MC_CURRENT_LIMIT_MA {k['mc_current_limit_ma']}",
+        f"#define PROTO_MC_CURRENT_LIMIT_MS {k['mc_current_limit_ms']}",
+        f"#define PROTO_MC_TX_BUFFER_SIZE {k['mc_tx_buffer_size']}u",
         f"#define PROTO_LEN_ANY ({LEN_ANY})",
         "",
         "/* Status codes (latched in the node's status variable until read with 'e'). */",
@@ -168,6 +171,14 @@ def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(prog="python -m protocol.codegen", description=__doc__)
     ap.add_argument("--check", action="store_true", help="fail if a generated file is stale")
     args = ap.parse_args(argv)
+    if not (C_HEADER.parent.is_dir() and DOCS.is_file()):
+        print(
+            f"python -m protocol.codegen: no repository at {ROOT} (it writes "
+            "firmware/common/proto_catalog.h and docs/protocol.md there); run it from a "
+            "checkout of the rig, not from an installed package",
+            file=sys.stderr,
+        )
+        return 2
     cat = default()
     stale = []
     for path, text in outputs(cat).items():

@@ -8,7 +8,9 @@ import subprocess
 import sys
 from pathlib import Path
 
-from protocol.catalog import Catalog, default
+import pytest
+
+from protocol.catalog import Catalog, CatalogError, default, load
 
 ROOT = Path(__file__).resolve().parent.parent
 HEADER = ROOT / "firmware" / "common" / "proto_catalog.h"
@@ -110,6 +112,36 @@ def test_header_receiver_constants_match_the_catalogue() -> None:
     assert int(d["PROTO_RX_TIMEOUT_TICKS"]) == cat.rx_timeout_ticks
     assert int(d["PROTO_TICK_US"]) == cat.tick_us
     assert int(d["PROTO_RX_QUEUE_SIZE"]) == int(cat.constants["rx_queue_size"])
+
+
+def test_dspid_limits_come_from_the_catalogue_alone() -> None:
+    """The overload guard's limits and the reply buffer's size are defined once (the
+    catalogue): the header carries them and dsPID's headers only name the generated macros."""
+    k = default().constants
+    d = defines(HEADER.read_text(encoding="utf-8"))
+    assert int(d["PROTO_MC_CURRENT_LIMIT_MA"]) == k["mc_current_limit_ma"]
+    assert int(d["PROTO_MC_CURRENT_LIMIT_MS"]) == k["mc_current_limit_ms"]
+    assert d["PROTO_MC_TX_BUFFER_SIZE"] == f"{k['mc_tx_buffer_size']}u"
+    dspid = ROOT / "firmware" / "dspid"
+    current = defines((dspid / "current.h").read_text(encoding="utf-8"))
+    uart1 = defines((dspid / "uart1.h").read_text(encoding="utf-8"))
+    assert current["CURRENT_LIMIT_MA"] == "PROTO_MC_CURRENT_LIMIT_MA"
+    assert current["CURRENT_LIMIT_MS"] == "PROTO_MC_CURRENT_LIMIT_MS"
+    assert uart1["UART1_TX_BUF_SIZE"] == "PROTO_MC_TX_BUFFER_SIZE"
+
+
+def test_catalogue_rejects_a_reply_buffer_the_firmware_cannot_mask(tmp_path: Path) -> None:
+    text = (PROTOCOL_DIR / "catalog.toml").read_text(encoding="utf-8")
+    assert "\nmc_tx_buffer_size = 256\n" in text
+    bad = tmp_path / "catalog.toml"
+    bad.write_text(text.replace("\nmc_tx_buffer_size = 256\n", "\nmc_tx_buffer_size = 200\n"),
+                   encoding="utf-8")
+    with pytest.raises(CatalogError, match=r"mc_tx_buffer_size must be a power of two"):
+        load(bad)
+    bad.write_text(text.replace("\nmc_current_limit_ma = 2500\n",
+                                "\nmc_current_limit_ma = 40000\n"), encoding="utf-8")
+    with pytest.raises(CatalogError, match=r"mc_current_limit_ma must be an integer 1..32767"):
+        load(bad)
 
 
 # ------------------------------------------------ no letters outside the catalogue

@@ -6,11 +6,12 @@ from __future__ import annotations
 import pytest
 from dspid_support import HEARTBEAT_LOST_MS, MS, STATUS, DsPid
 
+from protocol.catalog import default as catalog
 from protocol.commands import mc as cmds
 
 NEUTRAL = 1024  # PDC1 at 50 %: locked anti-phase, no drive
-LIMIT_MA = 2500  # firmware/dspid/current.h
-LIMIT_MS = 500
+LIMIT_MA = int(catalog().constants["mc_current_limit_ma"])  # current.h takes it from there
+LIMIT_MS = int(catalog().constants["mc_current_limit_ms"])
 
 
 @pytest.fixture

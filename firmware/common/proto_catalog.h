@@ -22,6 +22,9 @@
 #define PROTO_SUPERVISOR_I2C_ADDRESS 0x22u
 #define PROTO_HEARTBEAT_PERIOD_US 1000
 #define PROTO_HEARTBEAT_LOST_MS 5
+#define PROTO_MC_CURRENT_LIMIT_MA 2500
+#define PROTO_MC_CURRENT_LIMIT_MS 500
+#define PROTO_MC_TX_BUFFER_SIZE 256u
 #define PROTO_LEN_ANY (-1)
 
 /* Status codes (latched in the node's status variable until read with 'e'). */

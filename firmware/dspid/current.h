@@ -19,13 +19,16 @@
 
 #include <stdint.h>
 
+#include "proto_catalog.h"
+
 #define CURRENT_ADC_SAMPLES 16
 #define CURRENT_ADC_BITS 10
 #define CURRENT_VREF_MV 4096
 #define CURRENT_SENSE_MV_PER_A 1000
 #define CURRENT_FULL_SCALE_MA ((int32_t)CURRENT_VREF_MV * 1000 / CURRENT_SENSE_MV_PER_A)
-#define CURRENT_LIMIT_MA 2500
-#define CURRENT_LIMIT_MS 500
+/* The limits are the catalogue's (protocol/catalog.toml), which the host's oracle reads too. */
+#define CURRENT_LIMIT_MA PROTO_MC_CURRENT_LIMIT_MA
+#define CURRENT_LIMIT_MS PROTO_MC_CURRENT_LIMIT_MS
 
 typedef struct {
     int16_t ma;         /* last mean */

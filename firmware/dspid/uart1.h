@@ -13,8 +13,9 @@
 
 /* U1BRG = Fcy / (16 baud) - 1, rounded: 31 exactly for 57600 baud at 29.4912 MHz. */
 #define UART1_BRG ((uint16_t)((FCY_HZ + 8UL * PROTO_BAUD) / (16UL * PROTO_BAUD) - 1UL))
-/* Room for three of the longest replies; a power of two so the indices wrap with a mask. */
-#define UART1_TX_BUF_SIZE 256u
+/* Room for three of the longest replies; a power of two so the indices wrap with a mask. From
+ * the catalogue (protocol/catalog.toml), which the host's oracle reads too. */
+#define UART1_TX_BUF_SIZE PROTO_MC_TX_BUFFER_SIZE
 
 extern volatile uint16_t uart1_tx_dropped;  /* replies that did not fit (debug) */
 

@@ -19,10 +19,8 @@ applied one after the other, in time order, and its state carries over like the 
 
 from __future__ import annotations
 
-import re
 from array import array
 from dataclasses import dataclass, field
-from pathlib import Path
 from typing import NamedTuple
 
 from hil.fuzz.case import (
@@ -54,24 +52,14 @@ UART_FIFO = 4  # dsPIC30F UART receive FIFO depth
 CODE = {s.name: s.code for s in _CAT.statuses}
 
 # The dsPID board and firmware (docs/dspid.md): AN1 carries 1.000 V per A of motor current;
-# the overload guard's limits are read from the firmware's own header, where they live.
+# the overload guard's limits and the reply buffer's size are the catalogue's constants,
+# which the firmware's generated header (firmware/common/proto_catalog.h) holds too.
 SENSE_V_PER_A = 1.0
-_DSPID = Path(__file__).resolve().parents[2] / "firmware" / "dspid"
-
-
-def _firmware_define(header: str, name: str) -> int:
-    path = _DSPID / header
-    m = re.search(rf"#define\s+{name}\s+\(?(\d+)", path.read_text())
-    if m is None:
-        raise RuntimeError(f"{name} not found in {path}")
-    return int(m.group(1))
-
-
-OVERLOAD_LIMIT_MA = _firmware_define("current.h", "CURRENT_LIMIT_MA")
-OVERLOAD_LIMIT_MS = _firmware_define("current.h", "CURRENT_LIMIT_MS")
+OVERLOAD_LIMIT_MA = int(_C["mc_current_limit_ma"])
+OVERLOAD_LIMIT_MS = int(_C["mc_current_limit_ms"])
 # The reply buffer (uart1.c): a reply that does not fit whole is dropped (and counted in
 # tx_dropped). One slot stays free; the UART itself holds 4 bytes in its FIFO + 1 shifting.
-TX_BUFFER_ROOM = _firmware_define("uart1.h", "UART1_TX_BUF_SIZE") - 1
+TX_BUFFER_ROOM = int(_C["mc_tx_buffer_size"]) - 1
 UART_TX_HELD = 5
 # The ADC's interrupt comes every 16 samples of 1376 Tcy (747 us): a new current is seen
 # within two such periods.
