@@ -5,6 +5,8 @@
 #   make -C firmware test       build and run the C unit tests
 #   make -C firmware xc16       build dsPID for a real dsPIC30F4012 with Microchip XC16
 #   make -C firmware check16    compile the chips' sources with a 16-bit int (avr-gcc)
+#   make -C firmware -s list-programs   the programs `all` builds, one a line (the wheel's
+#                               build step, setup.py, packages the engine and nodes among them)
 #
 # Each part adds its own rules in <part>/rules.mk.
 ROOT := $(abspath ..)
@@ -28,7 +30,7 @@ LDLIBS := -lm
 PROGRAMS :=
 TESTS :=
 
-.PHONY: all test clean
+.PHONY: all test clean list-programs
 all:
 
 include common/rules.mk
@@ -46,6 +48,9 @@ test: $(TESTS)
 
 clean:
 	rm -rf $(BUILD)
+
+list-programs:
+	@printf '%s\n' $(PROGRAMS)
 
 $(BUILD)/obj/%.o: %.c
 	@mkdir -p $(dir $@)

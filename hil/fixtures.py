@@ -3,6 +3,9 @@
 One place knows the layout, so plants, scenarios, limits and benches are looked up alike and
 an unknown name is answered with the names that exist. `load` also checks a file against its
 typed schema (hil/schemas.py) before anything uses it.
+
+The files are the repository's fixtures/ when the rig runs from a checkout, else the copy an
+installed wheel carries (hil/_data/fixtures, read through importlib.resources; hil/locations.py).
 """
 
 from __future__ import annotations
@@ -11,7 +14,18 @@ import tomllib
 from pathlib import Path
 from typing import Any
 
-FIXTURES = Path(__file__).resolve().parent.parent / "fixtures"
+from hil import locations
+
+
+def root() -> Path:
+    """The fixtures folder: the checkout's fixtures/, else the installed package's copy."""
+    repo = locations.checkout()
+    if repo is not None:
+        return repo / "fixtures"
+    return locations.packaged("fixtures")
+
+
+FIXTURES = root()
 
 
 class FixtureError(ValueError):
@@ -23,8 +37,8 @@ class FixtureNotFound(FixtureError, FileNotFoundError):
 
 
 def directory(kind: str) -> Path:
-    """fixtures/<kind> (plants, scenarios, limits, benches)."""
-    return FIXTURES / kind
+    """fixtures/<kind> (plants, scenarios, limits, benches, robots)."""
+    return root() / kind
 
 
 def known(kind: str) -> list[str]:

@@ -22,6 +22,7 @@ from collections.abc import Iterable
 from pathlib import Path
 from typing import Any
 
+from hil import locations
 from hil.capture import json_text, packet_fields, schemas
 from hil.capture.mcap_writer import (
     DEFAULT_CHUNK_SIZE,
@@ -40,11 +41,16 @@ RUN_METADATA = "dsnavcon.run"
 
 
 def git_revision(cwd: Path | str | None = None) -> str:
-    """`git describe --always --dirty` of the working tree, or "" outside a repository."""
+    """`git describe --always --dirty` of the working tree (default: the rig's checkout), or
+    "" outside a repository (an installed package has none)."""
+    if cwd is None:
+        cwd = locations.checkout()
+        if cwd is None:
+            return ""
     try:
         out = subprocess.run(
             ["git", "describe", "--always", "--dirty"],
-            cwd=cwd or Path(__file__).resolve().parent,
+            cwd=cwd,
             capture_output=True,
             text=True,
             timeout=5,

@@ -27,10 +27,10 @@ import threading
 import time
 from pathlib import Path
 
+from hil import locations
 from hil.engine import link
 from hil.engine.link import Decoder, NodeInfo, Outputs, Sync
 
-REPO = Path(__file__).resolve().parents[2]
 DEFAULT_TIMEOUT_S = 30.0
 # Poll briefly for an answer before sleeping in select() (env HIL_SIM_SPIN_US overrides):
 # the engine answers a short run within microseconds, a pipe wake-up costs tens of them.
@@ -136,12 +136,26 @@ def child_preexec():
 
 
 def build_dir() -> Path:
-    """Where the engine and the node objects are: $HIL_BUILD, else build/host."""
+    """Where the engine and the node objects are: $HIL_BUILD (a relative path from the
+    repository's root, or from the working folder when there is no checkout), else the
+    checkout's build/host, else the programs an installed wheel carries (hil/_data/host)."""
+    repo = locations.checkout()
     env = os.environ.get("HIL_BUILD")
     if env:
         p = Path(env)
-        return p if p.is_absolute() else REPO / p
-    return REPO / "build" / "host"
+        return p if p.is_absolute() else (repo or Path.cwd()) / p
+    if repo is not None:
+        return repo / "build" / "host"
+    return locations.packaged("host")
+
+
+def how_to_build() -> str:
+    """What to do when a program is missing, for a checkout or an installed package."""
+    if os.environ.get("HIL_BUILD") or locations.checkout() is not None:
+        return "run `make -C firmware` (or set HIL_BUILD)"
+    return ("this installed package carries no such program: reinstall a wheel built with "
+            "the simulator (docs/packaging.md), or set HIL_BUILD to a host build "
+            "(`make -C firmware` in a checkout)")
 
 
 def engine_program() -> Path:
@@ -200,7 +214,7 @@ class EngineProcess:
         """Start build/host/engine (or $HIL_BUILD/engine)."""
         exe = engine_program()
         if not exe.exists():
-            raise SimError(f"{exe} does not exist: run `make -C firmware` (or set HIL_BUILD)")
+            raise SimError(f"{exe} does not exist: {how_to_build()}")
         return cls([str(exe)], timeout_s=timeout_s)
 
     # ------------------------------------------------------------------ plumbing
@@ -323,7 +337,7 @@ class EngineProcess:
         path = node_object(firmware)
         if not path.exists():
             known = ", ".join(built_firmwares()) or "none"
-            raise SimError(f"{path} is not built (run `make -C firmware`); firmwares built: "
+            raise SimError(f"{path} is not built ({how_to_build()}); firmwares built: "
                            f"{known}")
         self.queue(link.node(name, str(path), fcy_hz))
         self.flush()

@@ -17,6 +17,7 @@ import json
 import sys
 from pathlib import Path
 
+from hil import locations
 from protocol.catalog import default
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -136,6 +137,11 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--check", action="store_true", help="fail if the corpus on disk is stale")
     ap.add_argument("--out", type=Path, default=CORPUS, help="corpus root (default %(default)s)")
     args = ap.parse_args(argv)
+    try:
+        locations.require_checkout("python -m hil.fuzz.seeds (fixtures/vectors -> the corpus)")
+    except locations.NotACheckout as e:
+        print(f"hil.fuzz.seeds: {e}", file=sys.stderr)
+        return 2
     stale = []
     for harness, files in build_corpus().items():
         d = args.out / harness

@@ -23,6 +23,7 @@ from hil.engine.process import (
     SimTimeout,
     build_dir,
     built_firmwares,
+    how_to_build,
     node_object,
 )
 from hil.engine.session import BenchSession, NodeHandle
@@ -80,7 +81,7 @@ class SimMcu(NodeHandle):
         opts = _options(args)
         exe = executable(firmware)
         if not exe.exists():
-            raise SimError(f"{exe} does not exist: run `make -C firmware` (or set HIL_BUILD)")
+            raise SimError(f"{exe} does not exist: {how_to_build()}")
         bench = Bench.single(firmware, presets=opts["presets"], fcy_hz=opts["fcy_hz"],
                              timing=opts["timing"])
         return cls(BenchSession.start(bench, timeout_s=timeout_s))

@@ -36,7 +36,6 @@ from hil.targets.engine_bus import EngineBus
 from hil.targets.engine_plant import EngineHeartbeat, EnginePlant
 from hil.targets.observer import Observers
 
-ROOT = Path(__file__).resolve().parent.parent.parent
 DEFAULT_FIRMWARE = "dspid"
 NS_PER_MS = 1_000_000
 
