@@ -1,8 +1,8 @@
 #!/usr/bin/env bash
 # The whole test suite: bootstrap, generated files up to date, lint, C unit tests (host build
 # with -Werror), the chips' sources compiled with a 16-bit int, the C unit tests under
-# ASan+UBSan, Python tests (pytest; "no tests collected" fails too), and the firmware-on-vmcu
-# tests once more against the sanitizer build.
+# ASan+UBSan, Python tests (pytest; "no tests collected" fails too), the firmware-on-vmcu
+# tests once more against the sanitizer build, and the wheel installed outside the repository.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 scripts/system-deps.sh
@@ -37,3 +37,6 @@ HIL_BUILD=build/asan $py -m pytest -q tests/test_vmcu_link.py tests/test_vmcu_cr
     tests/test_dspid_safety.py tests/test_closed_loop.py tests/test_engine_sync.py \
     tests/test_engine_plant.py tests/test_engine_kinematics.py tests/test_robot.py \
     tests/test_robot_emulated.py tests/test_vmcu_resets.py
+
+echo "== the wheel: built, installed into a fresh venv outside the repository, hil and the plugin run there"
+scripts/wheel-check.sh
