@@ -45,6 +45,13 @@ SQLITE_NAME = "bringup.sqlite"
 #: the spool file's name in the records folder
 SPOOL_NAME = "bringup-spool.jsonl"
 
+#: bounded tries of one write, the first wait between them (doubling), SQLite's busy wait
+RETRIES = 3
+RETRY_DELAY_S = 0.2
+BUSY_TIMEOUT_S = 1.0
+#: how long to wait for a PostgreSQL server to answer (unless the URL says connect_timeout)
+CONNECT_TIMEOUT_S = 5
+
 metadata = MetaData()
 
 batches = Table(
@@ -129,14 +136,19 @@ def describe_url(url: str) -> str:
 class StationDB:
     """One station database. `store_run` is the only writer; the report reads `engine`.
 
-    `retries` bounded attempts `retry_delay_s` apart (doubling) are made when the database is
+    `retries` bounded attempts `retry_delay_s` apart (doubling; defaults: the module's
+    RETRIES, RETRY_DELAY_S) are made when the database is
     locked or cannot be reached; then `DatabaseError` says what happened."""
 
-    def __init__(self, url: str, *, retries: int = 3, retry_delay_s: float = 0.2,
-                 busy_timeout_s: float = 1.0, connect_timeout_s: int = 5) -> None:
+    def __init__(self, url: str, *, retries: int | None = None,
+                 retry_delay_s: float | None = None, busy_timeout_s: float | None = None,
+                 connect_timeout_s: int | None = None) -> None:
         self.url = url
-        self.retries = max(1, retries)
-        self.retry_delay_s = retry_delay_s
+        self.retries = max(1, RETRIES if retries is None else retries)
+        self.retry_delay_s = RETRY_DELAY_S if retry_delay_s is None else retry_delay_s
+        busy_timeout_s = BUSY_TIMEOUT_S if busy_timeout_s is None else busy_timeout_s
+        connect_timeout_s = CONNECT_TIMEOUT_S if connect_timeout_s is None \
+            else connect_timeout_s
         try:
             parsed = make_url(url)
         except ArgumentError as exc:
