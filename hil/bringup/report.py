@@ -212,8 +212,12 @@ def write_histograms(report: dict[str, Any], folder: Path) -> list[Path]:
         vals = m["values"]
         edges = [x for x in (m["low"], m["high"]) if x is not None] + vals
         span = (max(edges) - min(edges)) or 1.0
-        ax.hist(vals, bins=max(5, min(40, int(math.sqrt(len(vals))) * 2)), color="#4a78b0",
-                range=(min(edges) - 0.05 * span, max(edges) + 0.05 * span))
+        # bins as wide as the data's spread asks, laid over the whole axis (limits included)
+        width = ((max(vals) - min(vals)) or span / 10) / max(5, min(30, 2 * math.isqrt(len(vals))))
+        lo, hi = min(edges) - 0.05 * span, max(edges) + 0.05 * span
+        count = min(400, max(1, math.ceil((hi - lo) / width)))
+        ax.hist(vals, bins=[lo + i * (hi - lo) / count for i in range(count + 1)],
+                color="#4a78b0")
         for x, label in ((m["low"], "low"), (m["high"], "high")):
             if x is not None:
                 ax.axvline(x, color="#b02020", linewidth=2, label=f"{label} limit {x:g}")
