@@ -37,7 +37,7 @@ from sqlalchemy import (
     insert,
     select,
 )
-from sqlalchemy.engine import Connection, Engine, make_url
+from sqlalchemy.engine import Connection, CursorResult, Engine, make_url
 from sqlalchemy.exc import ArgumentError, IntegrityError, OperationalError
 
 #: the database file's name in the records folder
@@ -220,19 +220,19 @@ class StationDB:
             if exists is not None:
                 return False
             batch_id = _batch_id(conn, str(run["batch"]))
-            run_id = conn.execute(insert(runs).values(
+            run_id = _pk(conn.execute(insert(runs).values(
                 batch_id=batch_id, dut_serial=run["serial"], slot=run.get("slot"),
                 station=run["station"], target=run.get("target"),
                 firmware_version=run.get("firmware_version"),
                 start=_dt(run["start_ms"]), end=_dt(run.get("end_ms")),
                 start_ms=run["start_ms"], outcome=run["outcome"],
                 message=run.get("message", ""), record_path=run.get("record_path"),
-            )).inserted_primary_key[0]
+            )))
             for seq, ph in enumerate(run.get("phases", ())):
-                phase_id = conn.execute(insert(phases).values(
+                phase_id = _pk(conn.execute(insert(phases).values(
                     run_id=run_id, seq=seq, name=ph["name"], outcome=ph["outcome"],
                     message=ph.get("message", ""), duration_s=ph.get("duration_s"),
-                )).inserted_primary_key[0]
+                )))
                 rows = [_measurement_row(run_id, phase_id, m) for m in ph.get("measurements", ())]
                 if rows:
                     conn.execute(insert(measurements), rows)
@@ -253,8 +253,15 @@ def _batch_id(conn: Connection, name: str) -> int:
     row = conn.execute(select(batches.c.id).where(batches.c.name == name)).first()
     if row is not None:
         return int(row[0])
-    return int(conn.execute(insert(batches).values(
-        name=name, created=datetime.now(tz=UTC))).inserted_primary_key[0])
+    return _pk(conn.execute(insert(batches).values(name=name, created=datetime.now(tz=UTC))))
+
+
+def _pk(result: CursorResult[Any]) -> int:
+    """The primary key an insert made."""
+    key = result.inserted_primary_key
+    if key is None:
+        raise RuntimeError("the database did not return the new row's key")
+    return int(key[0])
 
 
 def _sqlite_pragmas(dbapi_conn: Any, _record: Any) -> None:
