@@ -265,8 +265,11 @@ def _pk(result: CursorResult[Any]) -> int:
 
 
 def _sqlite_pragmas(dbapi_conn: Any, _record: Any) -> None:
+    # WAL: a report reading the file never holds up the station writing it, and a commit
+    # costs one fsync (synchronous stays FULL: a stored run survives a power cut)
     cur = dbapi_conn.cursor()
     cur.execute("PRAGMA foreign_keys=ON")
+    cur.execute("PRAGMA journal_mode=WAL")
     cur.close()
 
 
