@@ -182,7 +182,7 @@ def run_from_record(record: TestRecord, *, batch: str, station: str,
         message = "; ".join(f"{d.code}: {d.description}" for d in record.outcome_details)
     slot = meta.get("slot")
     return {
-        "serial": str(record.dut_id), "batch": str(meta.get("batch") or batch),
+        "serial": str(record.dut_id or "unknown"), "batch": str(meta.get("batch") or batch),
         "station": str(meta.get("station") or station or record.station_id),
         "slot": int(slot) if isinstance(slot, int | str) and str(slot).isdigit() else None,
         "target": None if meta.get("target") is None else str(meta["target"]),
@@ -248,7 +248,7 @@ table{border-collapse:collapse;margin:.5em 0 1.5em}td,th{border:1px solid #bbb;p
 th{background:#eee;text-align:left}.PASS{color:#fff;background:#2a7d2a}
 .FAIL,.ERROR,.TIMEOUT,.ABORTED{color:#fff;background:#b02020}.num{text-align:right}
 .badge{display:inline-block;padding:.2em .8em;border-radius:.3em;font-weight:bold}
-.msg{background:#fdecea;border-left:4px solid #b02020;padding:.5em 1em}"""
+.msg{background:#fdecea;border-left:4px solid #b02020;padding:.5em 1em}img{max-width:100%}"""
 
 
 def _fmt(value: Any) -> str:
