@@ -22,7 +22,6 @@ import numpy as np
 
 from hil.capture import run_data
 from hil.capture.recorder import Recorder
-from hil.capture.rerun_view import write_rrd
 from hil.capture.robot_capture import RobotCapture
 from hil.emulators.heartbeat import Heartbeat
 from hil.engine.bench import Bench, RobotParams
@@ -48,6 +47,8 @@ def _capture(out: Path, target_desc: str, scenario: str) -> RigObserver:
 
 def _rerun_view(mcap: Path) -> Path:
     """Turn the capture into a rerun recording next to it (virtual-time timeline)."""
+    from hil.capture.rerun_view import write_rrd  # rerun takes 0.4 s to import: only here
+
     rrd = mcap.with_suffix(".rrd")
     write_rrd(run_data.load(mcap), rrd)
     return rrd

@@ -14,6 +14,9 @@ import pytest
 from hil.robot.umbmark_run import Campaign, square, umbmark
 
 MIN_REDUCTION = 10.0
+# UMBmark measures the robot's geometry, which the MCUs' time model does not change: the
+# campaigns run in zero time, twice as fast (the demo's square runs timed).
+TIMING = "zero"
 
 
 def test_the_square_is_four_legs_with_a_turn_at_each_corner():
@@ -25,7 +28,7 @@ def test_the_square_is_four_legs_with_a_turn_at_each_corner():
 
 
 def test_umbmark_corrects_the_documented_robot_at_least_tenfold():
-    out = umbmark(Campaign(robot="rino_umbmark", runs=5, seed=1))
+    out = umbmark(Campaign(robot="rino_umbmark", runs=5, seed=1, timing=TIMING))
     assert out.before.e_max_syst > 1000, "the documented robot's error is large"
     assert out.reduction >= MIN_REDUCTION, (out.before.e_max_syst, out.after.e_max_syst)
     # what it found is what the robot file says (fixtures/robots/rino_umbmark.toml)
@@ -41,9 +44,17 @@ def test_umbmark_corrects_robots_with_random_errors_at_least_tenfold(draw):
                  ("wheel_diameter_right_mm", nominal_d * (1 + rng.uniform(-0.005, 0.005))),
                  ("wheelbase_mm", nominal_b * (1 + rng.choice((-1, 1)) * rng.uniform(0.005,
                                                                                    0.02))))
-    out = umbmark(Campaign(robot="rino_umbmark", runs=3, seed=draw, overrides=overrides))
+    out = umbmark(Campaign(robot="rino_umbmark", runs=3, seed=draw, overrides=overrides,
+                            timing=TIMING))
     assert out.reduction >= MIN_REDUCTION, (dict(overrides), out.before.e_max_syst,
                                              out.after.e_max_syst)
+
+
+def test_timing_applies_to_every_node_and_a_bad_one_is_refused():
+    assert {n.timing for n in Campaign(timing="zero").bench_for(3).nodes} == {"zero"}
+    assert {n.timing for n in Campaign(timing="timed").bench_for(3).nodes} == {"timed"}
+    with pytest.raises(ValueError, match="timing 'fast'"):
+        Campaign(timing="fast").check()
 
 
 def test_hil_umbmark_writes_its_report(tmp_path):

@@ -36,6 +36,10 @@ def add_parser(sub) -> None:
                    help="override the actual left wheel diameter (mm)")
     p.add_argument("--right", type=float, metavar="MM",
                    help="override the actual right wheel diameter (mm)")
+    p.add_argument("--timing", choices=("timed", "zero"),
+                   help="the MCUs' time model (default: the bench's, timed): zero runs the "
+                   "firmware in zero time, about twice as fast, and blind to interrupt races "
+                   "(docs/vmcu.md \"Time\"); UMBmark measures geometry, which it does not change")
     p.add_argument("-o", "--out", type=Path, default=DEFAULT_OUT,
                    help=f"output folder (default {DEFAULT_OUT})")
     p.set_defaults(func=run)
@@ -52,7 +56,7 @@ def run(args: argparse.Namespace) -> int:
                                           ("wheel_diameter_right_mm", args.right))
                       if v is not None)
     campaign = Campaign(robot=args.robot, side_mm=args.side, runs=args.runs, seed=args.seed,
-                        workers=args.workers, overrides=overrides)
+                        workers=args.workers, overrides=overrides, timing=args.timing or "")
     try:
         campaign.check()
     except (ValueError, BenchError) as e:

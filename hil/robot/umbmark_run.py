@@ -15,7 +15,7 @@ from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass, replace
 
 from hil.engine import link
-from hil.engine.bench import Bench, BenchError, RobotParams
+from hil.engine.bench import TIMINGS, Bench, BenchError, RobotParams
 from hil.plant import PlantParams
 from hil.robot.driver import MS, OP_EQ, SEQ_DONE, RobotDriver, RobotError, Step
 from hil.robot.umbmark import Geometry, RunResult, UmbmarkResult, analyse
@@ -38,6 +38,7 @@ class Campaign:
     workers: int = 0  # 0: one per CPU
     bench: str = "robot"
     overrides: tuple[tuple[str, float], ...] = ()  # RobotSpec fields, e.g. wheelbase_mm
+    timing: str = ""  # every node's time model ("timed", "zero"); "" keeps the bench's
 
     def check(self) -> None:
         """Refuse what cannot run (ValueError / BenchError with the reason)."""
@@ -48,6 +49,8 @@ class Campaign:
             raise ValueError(f"runs {self.runs}: 1..50 per direction")
         if self.workers < 0:
             raise ValueError(f"workers {self.workers}: 0 (one per CPU) or more")
+        if self.timing not in ("", *TIMINGS):
+            raise ValueError(f"timing {self.timing!r}: one of {', '.join(TIMINGS)}")
         self.bench_for(0).check()
 
     def nominal(self) -> Geometry:
@@ -65,7 +68,10 @@ class Campaign:
         if b.robot is None:
             raise BenchError(f"bench {self.bench!r} has no [robot]")
         robot = replace(b.robot, params=self.robot, seed=run_seed, **dict(self.overrides))
-        return replace(b, robot=robot)
+        nodes = b.nodes
+        if self.timing:
+            nodes = tuple(replace(n, timing=self.timing) for n in b.nodes)
+        return replace(b, robot=robot, nodes=nodes)
 
 
 def square(direction: str, side_mm: int) -> list[Step]:
