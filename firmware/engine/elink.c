@@ -765,6 +765,18 @@ static void req_host_pin(engine_t *e, rd_t *r)
     host_set_pin(e, &e->host, line, (int)which, t, (int)level);
 }
 
+static void req_line_fault(engine_t *e, rd_t *r)
+{
+    unsigned line = (unsigned)rd_le(r, 1);
+    uint32_t ppm = (uint32_t)rd_le(r, 4);
+    uint64_t seed = rd_le(r, 8);
+    if (r->bad || !e->has_host || line >= e->host.nlines || ppm > 1000000u) {
+        error(e, EERR_MALFORMED, "LINE_FAULT: line, drop ppm 0..1000000, seed");
+        return;
+    }
+    host_line_fault(&e->host, line, ppm, seed);
+}
+
 static void req_poll(engine_t *e, rd_t *r)
 {
     host_t *h = &e->host;
@@ -828,8 +840,8 @@ static void req_plant_fault(engine_t *e, rd_t *r)
     f.window = (int64_t)rd_le(r, 8);
     f.windows = (int64_t)rd_le(r, 8);
     f.value = rd_f64(r);
-    if (r->bad || f.kind < PLANT_FAULT_LOAD || f.kind > PLANT_FAULT_LOSE_A) {
-        error(e, EERR_MALFORMED, "PLANT_FAULT: node, kind 1..3, window, windows, value");
+    if (r->bad || f.kind < PLANT_FAULT_LOAD || f.kind > PLANT_FAULT_MOTOR_REVERSED) {
+        error(e, EERR_MALFORMED, "PLANT_FAULT: node, kind 1..5, window, windows, value");
         return;
     }
     plant_t *pl = plant_of(e, node);
@@ -988,6 +1000,9 @@ static int handle(engine_t *e, uint8_t type, const uint8_t *p, size_t n)
         break;
     case EQ_POLL:
         req_poll(e, &r);
+        break;
+    case EQ_LINE_FAULT:
+        req_line_fault(e, &r);
         break;
     case EQ_HB:
         req_hb(e, &r);

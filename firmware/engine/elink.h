@@ -57,6 +57,7 @@ enum {
     EQ_MCEMU_CTL = 0x3C, /* emu u8, op u8 (MCEMU_CTL_*), value i64, real f64; also before
                             START */
     EQ_MCEMU_QUERY = 0x3D, /* emu u8 -> MCEMU_INFO (also before START) */
+    EQ_LINE_FAULT = 0x3E, /* line u8, drop ppm u32, seed u64: a receiver that loses bytes */
     EQ_QUIT = 0x3F
 };
 

@@ -19,6 +19,44 @@ static uint64_t byte_ns(const host_t *h, unsigned n)
     return (uint64_t)n * 10u * 1000000000u / h->baud;
 }
 
+void host_line_fault(host_t *h, unsigned line, uint32_t drop_ppm, uint64_t seed)
+{
+    host_line_t *l = &h->lines[line];
+    l->drop_ppm = drop_ppm;
+    l->drop_rng = seed;
+}
+
+/* splitmix64: the next of a seeded sequence, uniform over 64 bits. */
+static uint64_t next_random(uint64_t *state)
+{
+    uint64_t z = (*state += 0x9E3779B97F4A7C15ull);
+    z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ull;
+    z = (z ^ (z >> 27)) * 0x94D049BB133111EBull;
+    return z ^ (z >> 31);
+}
+
+/* The bytes of a transaction into one slave's UART; a faulty receiver (drop_ppm) loses some
+ * of them, the others arrive at their times on the wire. */
+static void deliver(host_t *h, host_line_t *l, engine_node_t *n, void *uart, uint64_t ts,
+                    const uint8_t *bytes, unsigned count)
+{
+    if (l == NULL || l->drop_ppm == 0) {
+        n->api->uart_rx(uart, ts, bytes, NULL, count, h->baud);
+        return;
+    }
+    unsigned from = 0;
+    for (unsigned k = 0; k <= count; k++) {
+        int lost = k < count && next_random(&l->drop_rng) % 1000000u < l->drop_ppm;
+        if (k < count && !lost)
+            continue;
+        if (k > from)
+            n->api->uart_rx(uart, ts + byte_ns(h, from), bytes + from, NULL, k - from, h->baud);
+        if (lost)
+            l->dropped++;
+        from = k + 1;
+    }
+}
+
 int host_submit(host_t *h, const host_txn_t *t, int front)
 {
     if (h->qcount == HOST_QUEUE)
@@ -66,7 +104,8 @@ static void start(engine_t *e, host_t *h, const host_txn_t *src, uint64_t at)
     for (unsigned s = 0; s < b->nslaves; s++) {
         engine_node_t *n = &e->nodes[b->slave_node[s]];
         if (!n->dead)
-            n->api->uart_rx(b->slave_uart[s], ts, t.bytes, NULL, t.n, h->baud);
+            deliver(h, s < h->nlines ? &h->lines[s] : NULL, n, b->slave_uart[s], ts, t.bytes,
+                    t.n);
     }
     for (unsigned k = 0; k < t.n; k++) {
         bus_byte_t by = {.start = ts + byte_ns(h, k), .done = ts + byte_ns(h, k + 1),

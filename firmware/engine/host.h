@@ -43,6 +43,11 @@ typedef struct {
     uint8_t assigned;  /* polled */
     uint8_t cs, txen;  /* levels driven now */
     void *cs_pin, *txen_pin;
+    /* A faulty receiver on this controller (LINE_FAULT): each byte of the down wire is lost
+     * with probability drop_ppm / 1e6 (seeded, deterministic); the wire still carries it. */
+    uint32_t drop_ppm;
+    uint64_t drop_rng;
+    uint64_t dropped;
 } host_line_t;
 
 typedef struct host {
@@ -73,6 +78,9 @@ typedef struct host {
 
 struct engine;
 
+/* A faulty receiver on line `line`: lose drop_ppm per million of the bytes sent to it from
+ * now on (seeded); 0 mends it. */
+void host_line_fault(host_t *h, unsigned line, uint32_t drop_ppm, uint64_t seed);
 /* Queue a transaction (front: before the others). -1 if the queue is full. */
 int host_submit(host_t *h, const host_txn_t *t, int front);
 /* What the host does at its own initiative in [from, to): polls, starting transactions. */

@@ -95,46 +95,57 @@ int plant_add_fault(plant_t *pl, const plant_fault_t *f)
     return 0;
 }
 
-/* Take the faults that fire once in this window (load steps, glitches); 1 if channel A is
- * lost in it. */
-static int apply_faults(plant_t *pl, int64_t window, int32_t *glitch)
+/* A fault that lasts (windows 0: for ever) acts in this window. */
+static int lasting_now(const plant_fault_t *f, int64_t window)
 {
-    int lost_a = 0;
+    return f->window <= window && (f->windows == 0 || window < f->window + f->windows);
+}
+
+/* Take the faults that fire once in this window (load steps, glitches); the bits of the
+ * lasting ones active in it (1 << kind: channel A lost, channels swapped, motor reversed). */
+static unsigned apply_faults(plant_t *pl, int64_t window, int32_t *glitch)
+{
+    unsigned active = 0;
     unsigned k = 0;
     for (unsigned i = 0; i < pl->nfaults; i++) {
         plant_fault_t *f = &pl->faults[i];
         int keep = 1;
-        if (f->kind == PLANT_FAULT_LOAD && f->window == window) {
+        int lasting = f->kind == PLANT_FAULT_LOSE_A || f->kind == PLANT_FAULT_ENCODER_REVERSED ||
+                      f->kind == PLANT_FAULT_MOTOR_REVERSED;
+        if (lasting && lasting_now(f, window)) {
+            active |= 1u << f->kind;
+        } else if (lasting && f->windows != 0 && window >= f->window + f->windows) {
+            keep = 0;
+        } else if (f->kind == PLANT_FAULT_LOAD && f->window == window) {
             pl->p.has_load_resistance = !isnan(f->value);
             pl->p.load_resistance_ohm = isnan(f->value) ? 0.0 : f->value;
             keep = 0;
         } else if (f->kind == PLANT_FAULT_GLITCH && f->window == window) {
             *glitch += (int32_t)f->value;
             keep = 0;
-        } else if (f->kind == PLANT_FAULT_LOSE_A && f->window <= window &&
-                   (f->windows == 0 || window < f->window + f->windows)) {
-            lost_a = 1;
-        } else if (f->kind == PLANT_FAULT_LOSE_A && f->windows != 0 &&
-                   window >= f->window + f->windows) {
-            keep = 0;
         }
         if (keep)
             pl->faults[k++] = *f;
     }
     pl->nfaults = k;
-    return lost_a;
+    return active;
 }
 
 int32_t plant_window(plant_t *pl, int64_t window, double duty, int hbridge)
 {
     int32_t glitch = 0;
-    int lost_a = pl->nfaults ? apply_faults(pl, window, &glitch) : 0;
+    unsigned active = pl->nfaults ? apply_faults(pl, window, &glitch) : 0;
     pl->duty = duty;
     pl->hbridge = hbridge;
-    int32_t counts = plant_step_exact(&pl->p, &pl->s, 0.001, duty, hbridge);
+    /* Swapped motor leads: the bridge's voltage (2 duty - 1) x supply reaches the motor
+     * negated, as the opposite duty would put it. */
+    double drive = (active & (1u << PLANT_FAULT_MOTOR_REVERSED)) ? 1.0 - duty : duty;
+    int32_t counts = plant_step_exact(&pl->p, &pl->s, 0.001, drive, hbridge);
     pl->counts_in += counts;
     counts += glitch;
-    if (lost_a) {
+    if (active & (1u << PLANT_FAULT_ENCODER_REVERSED))
+        counts = -counts; /* A and B swapped: every edge pair in the other order */
+    if (active & (1u << PLANT_FAULT_LOSE_A)) {
         counts = 0; /* IC2 (on A) sees no edge, the QEI nets zero from B alone */
     } else {
         pl->counts_out += counts;

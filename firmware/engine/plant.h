@@ -43,7 +43,16 @@ double plant_rim_speed_mm_s(const plant_params_t *p, const plant_state_t *s);
 #define PLANT_FAULTS 64
 #define PLANT_HISTORY 20000 /* windows of counts_out kept (20 s) */
 
-enum { PLANT_FAULT_LOAD = 1, PLANT_FAULT_GLITCH, PLANT_FAULT_LOSE_A };
+/* LOSE_A: channel A carries no edge; ENCODER_REVERSED: channels A and B swapped (the
+ * firmware counts the other way); MOTOR_REVERSED: the motor's leads swapped (a forward duty
+ * turns it backwards). The last three hold from `window` for `windows` (0: for ever). */
+enum {
+    PLANT_FAULT_LOAD = 1,
+    PLANT_FAULT_GLITCH,
+    PLANT_FAULT_LOSE_A,
+    PLANT_FAULT_ENCODER_REVERSED,
+    PLANT_FAULT_MOTOR_REVERSED
+};
 
 typedef struct {
     uint8_t kind;

@@ -80,6 +80,10 @@ class SlaveSpec:
     node: str
     uart: int = 1
     tx_pin: str = "tx"
+    # A faulty receiver (docs/engine.md "Board faults"): each byte the supervisor emulator
+    # sends is lost with probability rx_drop_ppm / 1e6, from a generator seeded rx_drop_seed.
+    rx_drop_ppm: int = 0
+    rx_drop_seed: int = 0
 
 
 @dataclass(frozen=True)
@@ -129,6 +133,17 @@ class PlantSpec:
     encoder_channel: int = 0
     adc_channel: int = 1
     hbridge: str = "hbridge"
+    # Faults of the board around the motor controller (docs/engine.md "Board faults"), from
+    # power-on: the encoder's channels "swapped" (the firmware counts backwards) or channel A
+    # "lost_a"; the motor's leads "reversed"; the current sense's gain (1.0: as the plant file
+    # says; 0.8: the shunt amplifier 20 % low).
+    encoder: str = "ok"
+    motor_leads: str = "ok"
+    sense_gain: float = 1.0
+
+
+ENCODER_STATES = ("ok", "swapped", "lost_a")
+MOTOR_LEAD_STATES = ("ok", "reversed")
 
 
 @dataclass(frozen=True)
@@ -434,6 +449,25 @@ class Bench:
                 self.node_index(n)
         for p in self.plants:
             self.node_index(p.node)
+            where = f"{self._where()}: plant {p.node!r}"
+            if p.encoder not in ENCODER_STATES:
+                raise BenchError(f"{where}: encoder = {p.encoder!r}: expected one of "
+                                 f"{', '.join(ENCODER_STATES)}")
+            if p.motor_leads not in MOTOR_LEAD_STATES:
+                raise BenchError(f"{where}: motor_leads = {p.motor_leads!r}: expected one of "
+                                 f"{', '.join(MOTOR_LEAD_STATES)}")
+            if not (math.isfinite(p.sense_gain) and p.sense_gain > 0):
+                raise BenchError(f"{where}: sense_gain = {p.sense_gain!r}: a number > 0 "
+                                 "(1.0: the plant file's volts_per_amp)")
+        for b in self.buses:
+            for s in b.slaves:
+                if not 0 <= s.rx_drop_ppm <= 1_000_000:
+                    raise BenchError(f"{self._where()}: bus {b.name}: slave {s.node!r}: "
+                                     f"rx_drop_ppm = {s.rx_drop_ppm}: 0..1000000 (per million)")
+                if s.rx_drop_ppm and b.master != "host":
+                    raise BenchError(f"{self._where()}: bus {b.name}: slave {s.node!r}: "
+                                     "rx_drop_ppm needs master = \"host\" (the supervisor "
+                                     "emulator's bytes are the ones lost)")
         for net in self.nets:
             for k, end in enumerate((net.source, *net.sinks)):
                 node, _, pin = end.partition(".")

@@ -44,6 +44,7 @@ OBSTACLE = 0x3A
 POSE = 0x3B
 MCEMU_CTL = 0x3C
 MCEMU_QUERY = 0x3D
+LINE_FAULT = 0x3E
 QUIT = 0x3F
 
 # engine -> harness
@@ -86,6 +87,7 @@ BYTE_LATE_COLLISION = 2
 TXN_OK, TXN_TIMEOUT, TXN_SENT = 0, 1, 2
 PIN_CS, PIN_TXEN = 0, 1
 PLANT_LOAD, PLANT_GLITCH, PLANT_LOSE_A = 1, 2, 3
+PLANT_ENCODER_REVERSED, PLANT_MOTOR_REVERSED = 4, 5
 COND_TXN, COND_PIN, COND_VAR, COND_PACKET = 1, 2, 3, 4
 PIN_STATES = ("0", "1", "z", "driven")
 
@@ -324,9 +326,16 @@ def hb_resume() -> bytes:
 
 def plant_fault(node_index: int, kind: int, window: int, windows: int = 0,
                 value: float = 0.0) -> bytes:
-    """PLANT_FAULT: a load step (value ohms, NaN open), a glitch (value counts) or a lost
-    channel A (windows, 0 for ever), from window `window`."""
+    """PLANT_FAULT: a load step (value ohms, NaN open), a glitch (value counts), a lost
+    channel A, swapped encoder channels or swapped motor leads (windows, 0 for ever), from
+    window `window`."""
     return frame(PLANT_FAULT, struct.pack("<BBqqd", node_index, kind, window, windows, value))
+
+
+def line_fault(line: int, drop_ppm: int, seed: int = 0) -> bytes:
+    """LINE_FAULT: controller `line`'s receiver loses drop_ppm per million of the bytes the
+    supervisor sends from now on (seeded); 0 mends it."""
+    return frame(LINE_FAULT, struct.pack("<BIQ", line, drop_ppm, seed))
 
 
 def plant_query(node_index: int, window: int) -> bytes:

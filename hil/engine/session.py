@@ -349,6 +349,7 @@ class BenchSession:
             if bench.quantum_ns:
                 eng.queue(link.quantum(bench.quantum_ns))
             out = eng.start()
+            _board_faults(bench, eng)
             # The time model, before the first run starts the firmware (docs/vmcu.md "Time").
             for i, spec in enumerate(bench.nodes):
                 eng.queue(link.node_request(i, v1.timing(
@@ -501,11 +502,30 @@ class BenchSession:
 def plant_params(spec) -> PlantParams:
     """The parameters of a PlantSpec, its load resistor applied."""
     p = PlantParams.load(spec.params)
+    if spec.sense_gain != 1.0:
+        p.volts_per_amp *= spec.sense_gain
     if spec.load_ohms is None:
         p.load_resistance_ohm = None
     elif not math.isnan(spec.load_ohms):
         p.load_resistance_ohm = float(spec.load_ohms)
     return p
+
+
+def _board_faults(bench: Bench, eng: EngineProcess) -> None:
+    """The bench's board faults (docs/engine.md "Board faults"), from window 0: queued after
+    START, before the first run."""
+    if bench.host is not None:
+        bus = next(b for b in bench.buses if b.name == bench.host.bus)
+        for line, slave in enumerate(bus.slaves):
+            if slave.rx_drop_ppm:
+                eng.queue(link.line_fault(line, slave.rx_drop_ppm, slave.rx_drop_seed))
+    encoder = {"swapped": link.PLANT_ENCODER_REVERSED, "lost_a": link.PLANT_LOSE_A}
+    for p in bench.plants:
+        node = bench.node_index(p.node)
+        if p.encoder in encoder:
+            eng.queue(link.plant_fault(node, encoder[p.encoder], 0))
+        if p.motor_leads == "reversed":
+            eng.queue(link.plant_fault(node, link.PLANT_MOTOR_REVERSED, 0))
 
 
 def _wire(bench: Bench, eng: EngineProcess) -> None:

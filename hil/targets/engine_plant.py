@@ -62,6 +62,11 @@ class EngineEncoder:
                 "with no net count) needs per-channel edges from the encoder model")
         self._feed.fault(link.PLANT_LOSE_A, first_window, windows or 0, 0.0)
 
+    def swap_channels(self, first_window: int, windows: int | None = None) -> None:
+        """Channels A and B swapped from first_window on (for `windows`, or ever): the
+        firmware counts every motion the other way (a miswired encoder connector)."""
+        self._feed.fault(link.PLANT_ENCODER_REVERSED, first_window, windows or 0, 0.0)
+
     def out_after(self, window: int) -> int:
         """counts_out as it was at the end of window number `window` (recent windows only)."""
         return self._feed.target.plant_counts_out_after(self._feed.index, window)
@@ -91,6 +96,11 @@ class EnginePlant(PlantReadings):
         """Change the bench's load resistor at the start of window number `window`."""
         self._loads[window] = ohms
         self.fault(link.PLANT_LOAD, window, 0, math.nan if ohms is None else float(ohms))
+
+    def reverse_motor(self, window: int, windows: int | None = None) -> None:
+        """The motor's leads swapped from window `window` on (for `windows`, or ever): a
+        forward duty turns the motor backwards."""
+        self.fault(link.PLANT_MOTOR_REVERSED, window, windows or 0, 0.0)
 
     def update(self, step: link.PlantStep) -> None:
         """Take the state after an engine step."""

@@ -158,6 +158,13 @@ class SimTarget(Target):
         else:
             self.session.engine.queue(frame)
 
+    def drop_rx_bytes(self, mc: int, ppm: int, seed: int = 0) -> None:
+        """Controller `mc`'s UART receiver loses `ppm` per million of the bytes sent to it
+        from the next run on (seeded, deterministic); 0 mends it."""
+        if not 0 <= mc < self.mc_count or not 0 <= ppm <= 1_000_000:
+            raise ValueError(f"drop_rx_bytes: mc 0..{self.mc_count - 1}, ppm 0..1000000")
+        self.queue(link.line_fault(mc, ppm, seed))
+
     def node(self, mc: int) -> NodeHandle:
         """The node of controller `mc` (0-based): its inputs and outputs, one by one."""
         return self.session.nodes[mc]

@@ -170,6 +170,31 @@ static void test_plant_load_step_brakes_the_shaft(void)
     CHECK(!b.p.has_load_resistance);
 }
 
+static void test_plant_swapped_encoder_and_motor_leads(void)
+{
+    plant_t good = bench_plant(), enc = bench_plant(), mot = bench_plant();
+    plant_fault_t swap = {.kind = PLANT_FAULT_ENCODER_REVERSED, .window = 0, .windows = 200};
+    plant_fault_t leads = {.kind = PLANT_FAULT_MOTOR_REVERSED, .window = 0};
+    plant_add_fault(&enc, &swap);
+    plant_add_fault(&mot, &leads);
+    int32_t g = 0, e = 0, m = 0;
+    for (int k = 0; k < 200; k++) {
+        g += plant_window(&good, k, 0.8, 1);
+        e += plant_window(&enc, k, 0.8, 1);
+        m += plant_window(&mot, k, 0.8, 1);
+    }
+    CHECK(g > 1000);
+    CHECK_EQ(e, -g);               /* the same motion, counted the other way */
+    CHECK(enc.s.w == good.s.w);     /* the shaft turns as on the good board */
+    CHECK(m + g >= -1 && m + g <= 1); /* backwards, as the encoder says (floor of -x) */
+    CHECK(mot.s.w == -good.s.w);
+    CHECK(mot.volts == good.volts); /* the sense sees the current's magnitude */
+    CHECK_EQ(enc.nfaults, 1);
+    CHECK(plant_window(&enc, 200, 0.8, 1) > 0); /* the swap lasted 200 windows */
+    CHECK_EQ(enc.nfaults, 0);
+    CHECK_EQ(mot.nfaults, 1);                   /* for ever */
+}
+
 /* ------------------------------------------------------------------ bus */
 
 static void test_up_wire_keeps_bytes_in_start_order(void)
@@ -194,6 +219,7 @@ int main(void)
     RUN_TEST(test_heartbeat_gaps_and_stop_skip_periods);
     RUN_TEST(test_plant_stiction_holds_a_small_duty_and_a_big_one_turns);
     RUN_TEST(test_plant_glitch_adds_counts_out_and_lost_a_sends_none);
+    RUN_TEST(test_plant_swapped_encoder_and_motor_leads);
     RUN_TEST(test_plant_load_step_brakes_the_shaft);
     RUN_TEST(test_up_wire_keeps_bytes_in_start_order);
     run_kinematics_tests();
