@@ -185,6 +185,25 @@ class LimitEntry(Struct, forbid_unknown_fields=True, kw_only=True, frozen=True):
 LimitFile = dict[str, LimitEntry]
 
 
+# ------------------------------------------------------------------ bring-up stations
+
+
+class StationSlot(Struct, forbid_unknown_fields=True, kw_only=True, frozen=True):
+    """One [[slot]] of a bring-up station file (hil bringup run --station-file)."""
+
+    target: Name = "sim"  # "sim", a serial URL or device path (hil.targets.make_target)
+    fault: str | None = None  # sim only: a board fault (hil/bringup/faults.py)
+    baud: Annotated[int, Meta(ge=300, le=4_000_000, description="baud")] = 57600
+
+
+class StationFile(Struct, forbid_unknown_fields=True, kw_only=True, frozen=True):
+    """A bring-up station file: its name, the batch and its slots (docs/bringup.md)."""
+
+    station: Name = "station"
+    batch: str = ""
+    slot: Annotated[list[StationSlot], Meta(min_length=1, max_length=64)]
+
+
 # ------------------------------------------------------------------ plants
 
 
