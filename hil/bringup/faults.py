@@ -55,10 +55,13 @@ def check_fault(name: str) -> BoardFault:
         raise ValueError(f"unknown fault {name!r}; faults: {', '.join(FAULTS)}") from None
 
 
-def board_bench(fault: str | None, *, plant: str = "bench", seed: int = 1) -> Bench:
+def board_bench(fault: str | None, *, plant: str = "bench", seed: int = 1,
+                jitter_ns: int = 0) -> Bench:
     """The bench of one slot's simulated board: one dsPID on the supervisor bus, the
-    heartbeat and the Photo 1 bench plant, with `fault` (None: a good board) built in."""
-    bench = Bench.motor_controllers(1, plant=plant, load_ohms=math.nan)
+    heartbeat (with `jitter_ns` of seeded jitter) and the Photo 1 bench plant, with `fault`
+    (None: a good board) built in."""
+    bench = Bench.motor_controllers(1, plant=plant, load_ohms=math.nan, jitter_ns=jitter_ns,
+                                    seed=seed)
     bench = replace(bench, name=f"dsPID board, {fault or 'good'}")
     if fault is None or fault == "dead_led":
         return bench

@@ -118,6 +118,11 @@ class SlotConfig:
     baud: int = 57600
     seed: int = 1
     pace: bool = False  # the simulator paced to wall time (as a real board runs)
+    jitter_ns: int = 0  # sim: the heartbeat's seeded jitter (the supervisor's timer)
+    # sim: the harness polls the engine's pipe for its answer before sleeping in the kernel
+    # (fast for one board); with more slots than cores the polling threads only steal the
+    # CPU (and the GIL) from the others, so a station turns it off (Station.run)
+    spin: bool = True
 
     def describe(self) -> str:
         """'sim (good board)', 'sim (fault encoder_swapped)', '/dev/ttyUSB0 @ 57600'."""
@@ -183,7 +188,8 @@ class TargetPlug(BasePlug):
         """Make the target and the rig and power the board up (rig state `booted`)."""
         cfg = self.context.config
         if cfg.target == "sim":
-            target = make_target("sim", bench=board_bench(cfg.fault, seed=cfg.seed))
+            target = make_target("sim", bench=board_bench(cfg.fault, seed=cfg.seed,
+                                                          jitter_ns=cfg.jitter_ns))
             if cfg.pace:
                 _paced(target)
         else:
@@ -192,6 +198,9 @@ class TargetPlug(BasePlug):
         rig = Rig(target, plant="bench" if target.has(PLANT) else None, trace=True)
         self.rig = self.context.rig = rig
         rig.transition("booted")
+        session = getattr(target, "session", None)
+        if not cfg.spin and session is not None:
+            session.engine.spin_s = 0.0
         return rig
 
     @property

@@ -405,7 +405,6 @@ def _current_gain(p: Phase) -> None:
 
 
 def _step_response(p: Phase) -> None:
-    from hil.demo import plot_run
     from hil.report import Limits
     from hil.scenario import Scenario, run_scenario
 
@@ -427,7 +426,9 @@ def _step_response(p: Phase) -> None:
         p.measure(name, None if value is None else round(float(value), 3))
     with tempfile.TemporaryDirectory() as tmp:
         png = Path(tmp) / "step_response.png"
-        _plot_since(rig, png, t0, f"{p.operator.serial}: Photo 2 step", plot_run)
+        plot_step(rig, png, t0, f"{p.operator.serial}: Photo 2 step, rise "
+                  f"{got.get('rise_slope', math.nan):.0f} mm/s², fall "
+                  f"{got.get('fall_slope', math.nan):.0f} mm/s²")
         p.test.attach("step_response.png", png.read_bytes(), mimetype="image/png")
     p.run_ms(300)
     p.mc.read_status()
@@ -438,21 +439,31 @@ def _topic(limits: dict[str, Limit]) -> LimitSet:
                                  if k in STEP_FIGURES or k in ("settling_band",)})
 
 
-def _plot_since(rig: Rig, png: Path, t0: float, title: str, plot_run: Callable) -> None:
-    """plot_run (hil/demo.py) of the trace from t0 on only."""
+def plot_step(rig: Rig, png: Path, t0: float, title: str) -> None:
+    """The step as a PNG: setpoint, the wheel's true speed and the supervisor's `A` polls
+    (what the figures are computed from) from t0 on. matplotlib's Figure API, not pyplot:
+    slots plot from their own threads at once, and pyplot's figure list is global."""
+    from matplotlib.figure import Figure
+
     tr = rig.trace
     assert tr is not None
     keep = [i for i, t in enumerate(tr.t_ms) if t >= t0]
-    saved = (tr.t_ms[:], [s[:] for s in tr.speed], [c[:] for c in tr.current],
-             [d[:] for d in tr.duty], [s[:] for s in tr.setpoint])
-    try:
-        tr.t_ms[:] = [tr.t_ms[i] for i in keep]
-        for series in (tr.speed, tr.current, tr.duty, tr.setpoint):
-            for k, s in enumerate(series):
-                series[k] = [s[i] for i in keep]
-        plot_run(rig, png, title)
-    finally:
-        tr.t_ms[:], tr.speed[:], tr.current[:], tr.duty[:], tr.setpoint[:] = saved
+    fig = Figure(figsize=(8, 3.4))
+    ax = fig.add_subplot(1, 1, 1)
+    ax.plot([tr.t_ms[i] for i in keep], [tr.setpoint[0][i] for i in keep], color="0.4",
+            ls="--", lw=1, label="setpoint (W)")
+    ax.plot([tr.t_ms[i] for i in keep], [tr.speed[0][i] for i in keep], color="tab:green",
+            lw=0.8, label="wheel (reference)")
+    polls = [q for q in rig.mcs[0].polls if q.t_ns / 1e6 >= t0]
+    ax.plot([q.t_ns / 1e6 for q in polls], [q.speed for q in polls], ".", color="tab:blue",
+            ms=3, label="measured (A poll)")
+    ax.set_xlabel("rig time, ms")
+    ax.set_ylabel("speed, mm/s")
+    ax.grid(alpha=0.3)
+    ax.legend(loc="upper right", fontsize=8)
+    ax.set_title(title, fontsize=10)
+    fig.subplots_adjust(left=0.09, right=0.98, top=0.9, bottom=0.15)
+    fig.savefig(png, dpi=90)
 
 
 def _overload_trip(p: Phase) -> None:

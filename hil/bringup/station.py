@@ -20,7 +20,7 @@ import tempfile
 import threading
 import time
 from collections.abc import Callable, Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import TextIO
 
@@ -270,12 +270,29 @@ class Station:
         return result
 
     def run(self) -> list[SlotResult]:
-        """Every slot at once; the results in slot order."""
+        """Every slot at once; the results in slot order. With more slots than cores, the
+        simulators' pipes are waited for in the kernel, not polled (SlotConfig.spin; the
+        engines' own ENGINE_SPIN_US=0 while the run lasts)."""
+        crowded = len(self.slots) > (os.cpu_count() or 1)
+        slots = [replace(c, spin=c.spin and not crowded) for c in self.slots]
         self.contexts = [
             SlotContext(cfg, self.status, self.lock, sn, lock_timeout_s=self.lock_timeout_s,
                         console=self.console)  # type: ignore[arg-type]
-            for cfg, sn in zip(self.slots, self.serials, strict=True)
+            for cfg, sn in zip(slots, self.serials, strict=True)
         ]
+        saved = os.environ.get("ENGINE_SPIN_US")
+        if crowded:
+            os.environ["ENGINE_SPIN_US"] = "0"
+        try:
+            return self._run_all()
+        finally:
+            if crowded:
+                if saved is None:
+                    os.environ.pop("ENGINE_SPIN_US", None)
+                else:
+                    os.environ["ENGINE_SPIN_US"] = saved
+
+    def _run_all(self) -> list[SlotResult]:
         results: list[SlotResult | None] = [None] * len(self.contexts)
 
         def work(i: int) -> None:
@@ -302,10 +319,11 @@ def quiet_openhtf() -> None:
 
 def open_slots(count: int, *, targets: Sequence[str] | None = None,
                faults: dict[int, str] | None = None, pace: bool = False,
-               seed: int = 1) -> list[SlotConfig]:
-    """Slot configs: `targets` (default all "sim"), faults by slot (simulator only)."""
+               seed: int = 1, jitter_ns: int = 0) -> list[SlotConfig]:
+    """Slot configs: `targets` (default all "sim"), faults by slot (simulator only), slot i
+    seeded seed + i."""
     targets = list(targets or ["sim"] * count)
     faults = faults or {}
-    return [SlotConfig(i, targets[i], faults.get(i), seed=seed + i, pace=pace)
-            for i in range(count)]
+    return [SlotConfig(i, targets[i], faults.get(i), seed=seed + i, pace=pace,
+                       jitter_ns=jitter_ns) for i in range(count)]
 
