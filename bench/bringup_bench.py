@@ -38,12 +38,12 @@ TARGET_SPEEDUP = 4.0
 
 
 def station_run(slots: int, *, pace: bool = False, seed: int = 1, jitter_ns: int = 0,
-                limits=None) -> tuple[float, list, float]:
+                limits=None, workers: str = "threads") -> tuple[float, list, float]:
     """(wall s, results, engine CPU s) of one station run of `slots` good boards."""
     with tempfile.TemporaryDirectory() as tmp:
         st = Station(open_slots(slots, pace=pace, seed=seed, jitter_ns=jitter_ns),
                      [f"SN-{seed:03d}-{i:02d}" for i in range(slots)], out_dir=Path(tmp),
-                     limits=limits, phase_timeout_s=300.0)
+                     limits=limits, phase_timeout_s=300.0, workers=workers)
         before = resource.getrusage(resource.RUSAGE_CHILDREN)
         t0 = time.perf_counter()
         results = st.run()
@@ -53,9 +53,9 @@ def station_run(slots: int, *, pace: bool = False, seed: int = 1, jitter_ns: int
     return wall, results, engine_cpu
 
 
-def throughput(slots: int, pace: bool, limits, rounds: int) -> dict:
+def throughput(slots: int, pace: bool, limits, rounds: int, workers: str = "threads") -> dict:
     one = min(station_run(1, pace=pace, limits=limits)[0] for _ in range(rounds))
-    many, results, _ = min((station_run(slots, pace=pace, limits=limits)
+    many, results, _ = min((station_run(slots, pace=pace, limits=limits, workers=workers)
                             for _ in range(rounds)), key=lambda r: r[0])
     ok = sum(r.passed for r in results)
     return {"one_s": round(one, 3), f"{slots}_s": round(many, 3), "passed": ok,
@@ -118,9 +118,12 @@ def main() -> int:
     ap.add_argument("--profile", action="store_true")
     ap.add_argument("--json", action="store_true")
     args = ap.parse_args()
+    t_start = time.perf_counter()
+    cpu0 = os.times()
     quiet_openhtf()
     limits = procedure.load_limits()
-    print(f"load average {os.getloadavg()[0]:.2f} on {os.cpu_count()} cores", flush=True)
+    print(f"load average {os.getloadavg()[0]:.2f} on {os.cpu_count()} cores (slots as threads "
+          "unless said)", flush=True)
     out: dict = {}
     station_run(1, limits=limits)  # warm: the first run imports matplotlib, the scenario...
     out["virtual"] = throughput(args.slots, False, limits, args.rounds)
@@ -129,6 +132,10 @@ def main() -> int:
           f"{args.slots} slots {v[f'{args.slots}_s']:.2f} s ({v['passed']} passed): "
           f"{v['speedup']:.2f}x the boards per second (target >= {TARGET_SPEEDUP:g}x)",
           flush=True)
+    out["virtual_processes"] = vp = throughput(args.slots, False, limits, args.rounds,
+                                               "processes")
+    print(f"virtual time, a process per slot: {args.slots} slots {vp[f'{args.slots}_s']:.2f} s "
+          f"({vp['passed']} passed): {vp['speedup']:.2f}x", flush=True)
     if not args.no_pace:
         out["paced"] = throughput(args.slots, True, limits, 1)
         p = out["paced"]
@@ -144,6 +151,10 @@ def main() -> int:
         text = profile(limits)
         out["profile"] = text
         print(text)
+    cpu1 = os.times()
+    cpu = sum(b - a for a, b in zip(cpu0[:4], cpu1[:4], strict=True))
+    print(f"(this benchmark: {time.perf_counter() - t_start:.0f} s wall, {cpu:.0f} s CPU; the "
+          f"machine's load average now {os.getloadavg()[0]:.2f})")
     if args.json:
         print(json.dumps(out, indent=1))
     return 0

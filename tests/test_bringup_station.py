@@ -169,3 +169,26 @@ def test_records_go_to_openhtfs_json_until_the_records_module_is_there(tmp_path)
         assert len(cbs) == 1 and isinstance(cbs[0], AtomicJsonRecord)
     else:
         assert cbs  # the records module's callbacks
+
+
+def test_slots_in_processes_share_the_lock_and_report_to_the_station(tmp_path):
+    quiet_openhtf()
+    station = Station(open_slots(3, faults={1: "wrong_firmware", 2: "current_gain_low"}),
+                      ["SN-D001", "SN-D002", "SN-D003"], out_dir=tmp_path,
+                      workers="processes")
+    good, old, low = station.run()
+    assert good.passed and good.record.dut_id == "SN-D001"
+    assert (old.outcome, old.failed_phase) == ("FAIL", "Firmware version")
+    assert low.failed_phase == "Current-sense gain under load"
+    assert "current_gain = 0.79" in low.message
+    views = station.status.snapshot()
+    assert [v.state for v in views] == ["pass", "fail", "fail"]
+    assert views[2].phase == "Current-sense gain under load"
+    assert any(m.name == "current_gain" and m.outcome == "FAIL" for m in views[2].measurements)
+    # The lock lives in this process: power-up for all three, then the gain phase of the
+    # good board and the low-gain one, then the good board's overload.
+    assert sorted(station.lock.grants[:3]) == [f"slot {i} (SN-D00{i + 1})" for i in range(3)]
+    assert sorted(station.lock.grants[3:5]) == ["slot 0 (SN-D001)", "slot 2 (SN-D003)"]
+    assert station.lock.grants[5:] == ["slot 0 (SN-D001)"] and station.lock.owner is None
+    assert sorted(p.name.split(".")[0] for p in tmp_path.glob("*.json")) == [
+        "SN-D001", "SN-D002", "SN-D003"]

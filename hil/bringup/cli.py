@@ -86,6 +86,10 @@ def add_parser(subparsers: argparse._SubParsersAction) -> None:
                           "(default 60)")
     run.add_argument("--pace", action="store_true",
                      help="sim: keep the simulator to wall time, as real boards run")
+    run.add_argument("--workers", choices=("threads", "processes"), default="threads",
+                     help="run the slots as threads of this process (default) or each in a "
+                          "forked process of its own (simulated slots are CPU-bound: "
+                          "processes use every core)")
     run.set_defaults(func=_run)
     try:
         report_cli = importlib.import_module("hil.bringup.report_cli")
@@ -130,7 +134,7 @@ def parse_faults(items: list[str], slots: int) -> dict[int, str]:
 
 def read_serials(stream: TextIO, slots: int, prompt: TextIO | None) -> list[str]:
     """One serial number per slot from `stream` (a barcode scanner types a line)."""
-    got = []
+    got: list[str] = []
     for slot in range(slots):
         if prompt is not None:
             print(f"scan the board in slot {slot}: ", end="", file=prompt, flush=True)
@@ -201,7 +205,8 @@ def plan(args: argparse.Namespace, stdin: TextIO) -> Station:
                         pace=args.pace) for i, spec in enumerate(slot_specs)]
     return Station(slots, serials, station=station_name or "station", batch=batch or "",
                    out_dir=out, db_url=args.db_url, limits=limits,
-                   phase_timeout_s=args.phase_timeout, console=sys.stdout)
+                   phase_timeout_s=args.phase_timeout, console=sys.stdout,
+                   workers=args.workers)
 
 
 def _run(args: argparse.Namespace, stdin: TextIO | None = None) -> int:

@@ -25,6 +25,7 @@ phase: a later phase would only repeat the symptom.
 
 from __future__ import annotations
 
+import functools
 import math
 import tempfile
 from collections.abc import Callable
@@ -520,17 +521,21 @@ def failure_text(check: Check, record: PhaseRecord) -> str:
     return f"{check.title} failed ({what}). {check.failure}"
 
 
+def diagnose(check_id: str, record: PhaseRecord) -> htf.Diagnosis | None:
+    """The diagnosis of a phase whose measurements did not all pass: what to check."""
+    failed = any((m.outcome is None or m.outcome.name != "PASS")
+                 for m in record.measurements.values())
+    if not failed:
+        return None
+    check = CHECK_BY_ID[check_id]
+    return htf.Diagnosis(BringupResult[check_id.upper()], failure_text(check, record),
+                         is_failure=True)
+
+
 def _diagnoser(check: Check) -> htf.PhaseDiagnoser:
-    result = BringupResult[check.id.upper()]
-
-    def diagnose(record: PhaseRecord) -> htf.Diagnosis | None:
-        failed = any((m.outcome is None or m.outcome.name != "PASS")
-                     for m in record.measurements.values())
-        if not failed:
-            return None
-        return htf.Diagnosis(result, failure_text(check, record), is_failure=True)
-
-    return htf.PhaseDiagnoser(BringupResult, name=f"{check.id}_diagnosis", run_func=diagnose)
+    # A partial of a module function: the test record (which keeps its diagnosers) pickles.
+    return htf.PhaseDiagnoser(BringupResult, name=f"{check.id}_diagnosis",
+                              run_func=functools.partial(diagnose, check.id))
 
 
 def make_phase(check: Check, limits: dict[str, Limit],

@@ -204,6 +204,7 @@ class Station:
     status: StationStatus | None = None
     callbacks: list[RecordCallback] | None = None
     lock: FifoLock = field(default_factory=FifoLock)
+    workers: str = "threads"  # or "processes": each slot in a forked process of its own
 
     def __post_init__(self) -> None:
         if len(self.serials) != len(self.slots):
@@ -218,6 +219,8 @@ class Station:
             self.callbacks = record_callbacks(self.out_dir, batch=self.batch,
                                               station=self.station, db_url=self.db_url)
         self.contexts: list[SlotContext] = []
+        if self.workers not in ("threads", "processes"):
+            raise ValueError(f"workers = {self.workers!r}: threads or processes")
 
     def _test(self, ctx: SlotContext) -> htf.Test:
         cfg = ctx.config
@@ -240,10 +243,10 @@ class Station:
 
     def run_slot(self, ctx: SlotContext) -> SlotResult:
         """One slot's test, start to record."""
-        assert self.status is not None
+        status = ctx.status
         slot = ctx.config.slot
         t0 = time.time()
-        self.status.update(slot, state="running", serial=ctx.serial, started=t0,
+        status.update(slot, state="running", serial=ctx.serial, started=t0,
                            finished=None, phase=None, measurements=(),
                            message=f"testing on {ctx.config.describe()}")
         records: list[TestRecord] = []
@@ -260,7 +263,7 @@ class Station:
             else:
                 result = SlotResult(slot, ctx.serial, "ERROR", None, "no test record")
         result.wall_s = time.time() - t0
-        self.status.update(slot, state=STATE_OF.get(result.outcome, "error"),
+        status.update(slot, state=STATE_OF.get(result.outcome, "error"),
                            finished=time.time(), message=result.message,
                            phase=result.failed_phase)
         if self.console is not None:
@@ -273,11 +276,12 @@ class Station:
         """Every slot at once; the results in slot order. With more slots than cores, the
         simulators' pipes are waited for in the kernel, not polled (SlotConfig.spin; the
         engines' own ENGINE_SPIN_US=0 while the run lasts)."""
+        assert self.status is not None
         crowded = len(self.slots) > (os.cpu_count() or 1)
         slots = [replace(c, spin=c.spin and not crowded) for c in self.slots]
         self.contexts = [
             SlotContext(cfg, self.status, self.lock, sn, lock_timeout_s=self.lock_timeout_s,
-                        console=self.console)  # type: ignore[arg-type]
+                        console=self.console)
             for cfg, sn in zip(slots, self.serials, strict=True)
         ]
         saved = os.environ.get("ENGINE_SPIN_US")
@@ -293,6 +297,45 @@ class Station:
                     os.environ["ENGINE_SPIN_US"] = saved
 
     def _run_all(self) -> list[SlotResult]:
+        if self.workers == "processes":
+            return self._run_processes()
+        return self._run_threads()
+
+    def _run_processes(self) -> list[SlotResult]:
+        """Each slot in a process of its own (forked, so it starts with everything imported):
+        its test, plugs, engine and record callbacks run there; its status and its requests
+        for the shared instruments come to this process over a pipe."""
+        import multiprocessing
+
+        from hil.bringup import workers
+
+        workers.warm()  # what every slot's process would import and load again otherwise
+        mp = multiprocessing.get_context("fork")
+        chans = []
+        for ctx in self.contexts:
+            parent, child = mp.Pipe()
+            proc = mp.Process(target=workers.child_main, args=(self, ctx, child),
+                              name=f"bringup-slot{ctx.config.slot}", daemon=True)
+            proc.start()
+            child.close()
+            chans.append((ctx, proc, parent))
+        results: list[SlotResult | None] = [None] * len(chans)
+
+        def serve(i: int) -> None:
+            ctx, proc, conn = chans[i]
+            results[i] = workers.serve_child(ctx, proc, conn, self.lock)
+
+        threads = [threading.Thread(target=serve, args=(i,), daemon=True)
+                   for i in range(len(chans))]
+        for t in threads:
+            t.start()
+        for t in threads:
+            t.join()
+        return [r if r is not None else SlotResult(i, self.serials[i], "ERROR", None,
+                                                    "the slot's process died")
+                for i, r in enumerate(results)]
+
+    def _run_threads(self) -> list[SlotResult]:
         results: list[SlotResult | None] = [None] * len(self.contexts)
 
         def work(i: int) -> None:
