@@ -20,7 +20,7 @@ from typing import TextIO
 
 from hil import fixtures, schemas
 from hil.bringup.faults import FAULTS, check_fault
-from hil.bringup.plugs import SlotConfig
+from hil.bringup.plugs import SlotConfig, scan_serials
 from hil.bringup.station import (
     DEFAULT_OUT,
     SERIAL_PATTERN,
@@ -132,20 +132,6 @@ def parse_faults(items: list[str], slots: int) -> dict[int, str]:
     return out
 
 
-def read_serials(stream: TextIO, slots: int, prompt: TextIO | None) -> list[str]:
-    """One serial number per slot from `stream` (a barcode scanner types a line)."""
-    got: list[str] = []
-    for slot in range(slots):
-        if prompt is not None:
-            print(f"scan the board in slot {slot}: ", end="", file=prompt, flush=True)
-        line = stream.readline()
-        if not line:
-            raise InputError(f"stdin ended after {len(got)} serial number(s); {slots} slot(s) "
-                             "need one each (or give --serial per slot)")
-        got.append(line.strip())
-    return got
-
-
 def plan(args: argparse.Namespace, stdin: TextIO) -> Station:
     """The station the arguments describe, every input checked; InputError (or a
     FixtureError/SerialError, ValueErrors too) when one is bad."""
@@ -197,7 +183,10 @@ def plan(args: argparse.Namespace, stdin: TextIO) -> Station:
     if args.serial:
         serials = list(args.serial)
     else:
-        serials = read_serials(stdin, count, sys.stderr if stdin.isatty() else None)
+        try:
+            serials = scan_serials(stdin, count, sys.stderr if stdin.isatty() else None)
+        except EOFError as e:
+            raise InputError(str(e)) from None
     serials = check_serials(serials, count, pattern=args.serial_pattern, known=known)
     if args.phase_timeout <= 0:
         raise InputError(f"--phase-timeout {args.phase_timeout:g}: give seconds > 0")

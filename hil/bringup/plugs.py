@@ -389,3 +389,18 @@ class SimInstruments(InstrumentsPlug):
         return [(t / NS_PER_MS, level) for t, node, pin, level in self.rig.pin_log
                 if node == 0 and pin == name and t / NS_PER_MS > since_ms]
 
+
+def scan_serials(stream: TextIO, slots: int, prompt: TextIO | None = None) -> list[str]:
+    """The operator scans one board per slot: a barcode scanner in keyboard mode types the
+    serial number and Enter, one line per slot on `stream` (`prompt`: where to ask, when a
+    person is there). EOFError when the stream ends first."""
+    got: list[str] = []
+    for slot in range(slots):
+        if prompt is not None:
+            print(f"scan the board in slot {slot}: ", end="", file=prompt, flush=True)
+        line = stream.readline()
+        if not line:
+            raise EOFError(f"stdin ended after {len(got)} serial number(s); {slots} slot(s) "
+                           "need one each (or give --serial per slot)")
+        got.append(line.strip())
+    return got
