@@ -115,3 +115,16 @@ def test_every_board_passing_gives_exit_0(capsys, tmp_path):
     assert "1 of 1 board(s) passed" in stdout
     (rec,) = [json.loads(p.read_text()) for p in tmp_path.glob("*.json")]
     assert rec["outcome"] == "PASS" and rec["metadata"]["station"] == "station"
+
+
+def test_a_station_without_instruments_says_which_one_it_lacks(capsys, tmp_path):
+    # A serial target (here pyserial's loop://) is a real board's path: no simulated bench
+    # behind it, so the base InstrumentsPlug answers and the first phase names what is missing.
+    code, stdout, _err = run(capsys, "--serial", "SN-0200", "--target", "loop://",
+                             "--out", str(tmp_path))
+    assert code == 1
+    assert "ERROR at 'Power-up and LED1 steady'" in stdout
+    assert "this station has no bench supply meter" in stdout
+    assert "what to check" not in stdout  # the station's trouble, not the board's
+    (rec,) = [json.loads(p.read_text()) for p in tmp_path.glob("*.json")]
+    assert rec["outcome"] == "ERROR" and rec["metadata"]["target"].startswith("serial loop://")

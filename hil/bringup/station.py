@@ -149,6 +149,10 @@ class SlotResult:
         return self.outcome == "PASS"
 
 
+#: exceptions that are the station's trouble, not the board's: no "what to check" on them
+STATION_ERRORS = {"NotImplementedError", "TargetError", "SimKilled", "SimCrashed",
+                  "InstrumentBusy", "CapabilityMissing", "SimTimeout"}
+
 STATE_OF = {"PASS": "pass", "FAIL": "fail", "ERROR": "error", "TIMEOUT": "error",
             "ABORTED": "aborted"}
 
@@ -171,7 +175,8 @@ def summarise(rec: TestRecord, slot: int, serial: str,
                 detail = "; ".join(d.description.strip().splitlines()[0]
                                    for d in rec.outcome_details if d.description.strip())
                 message = f"{ph.name}: stopped by an error: {detail or 'unknown'}"
-                if check is not None:
+                codes = {str(d.code) for d in rec.outcome_details}
+                if check is not None and not codes & STATION_ERRORS:
                     message += f" (what to check: {check.failure})"
             elif ph.failure_diagnosis_results:
                 message = " ".join(d.description for d in rec.diagnoses
