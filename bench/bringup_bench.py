@@ -39,7 +39,8 @@ TARGET_SPEEDUP = 4.0
 
 def station_run(slots: int, *, pace: bool = False, seed: int = 1, jitter_ns: int = 0,
                 limits=None, workers: str = "threads") -> tuple[float, list, float]:
-    """(wall s, results, engine CPU s) of one station run of `slots` good boards."""
+    """(wall s, results, CPU s of the engines and slot processes) of one station run of
+    `slots` good boards."""
     with tempfile.TemporaryDirectory() as tmp:
         st = Station(open_slots(slots, pace=pace, seed=seed, jitter_ns=jitter_ns),
                      [f"SN-{seed:03d}-{i:02d}" for i in range(slots)], out_dir=Path(tmp),
@@ -53,13 +54,29 @@ def station_run(slots: int, *, pace: bool = False, seed: int = 1, jitter_ns: int
     return wall, results, engine_cpu
 
 
-def throughput(slots: int, pace: bool, limits, rounds: int, workers: str = "threads") -> dict:
-    one = min(station_run(1, pace=pace, limits=limits)[0] for _ in range(rounds))
-    many, results, _ = min((station_run(slots, pace=pace, limits=limits, workers=workers)
-                            for _ in range(rounds)), key=lambda r: r[0])
+def _cpu() -> float:
+    t = os.times()
+    return t.user + t.system + t.children_user + t.children_system
+
+
+def throughput(slots: int, pace: bool, limits, rounds: int, workers: str = "threads",
+               one: float | None = None) -> dict:
+    """Best of `rounds`: one board alone (unless given) and `slots` boards at once; the
+    speed-up in boards per second and the CPU (harness, engines) per board."""
+    if one is None:
+        one = min(station_run(1, pace=pace, limits=limits)[0] for _ in range(rounds))
+    best = None
+    for _ in range(rounds):
+        c0 = _cpu()
+        wall, results, _ = station_run(slots, pace=pace, limits=limits, workers=workers)
+        cpu = _cpu() - c0
+        if best is None or wall < best[0]:
+            best = (wall, results, cpu)
+    many, results, cpu = best
     ok = sum(r.passed for r in results)
     return {"one_s": round(one, 3), f"{slots}_s": round(many, 3), "passed": ok,
-            "speedup": round((slots / many) / (1 / one), 2)}
+            "speedup": round((slots / many) / (1 / one), 2),
+            "cpu_per_board_s": round(cpu / slots, 3)}
 
 
 def repeat(n: int, limits) -> dict:
@@ -133,9 +150,10 @@ def main() -> int:
           f"{v['speedup']:.2f}x the boards per second (target >= {TARGET_SPEEDUP:g}x)",
           flush=True)
     out["virtual_processes"] = vp = throughput(args.slots, False, limits, args.rounds,
-                                               "processes")
+                                               "processes", one=v["one_s"])
     print(f"virtual time, a process per slot: {args.slots} slots {vp[f'{args.slots}_s']:.2f} s "
-          f"({vp['passed']} passed): {vp['speedup']:.2f}x", flush=True)
+          f"({vp['passed']} passed): {vp['speedup']:.2f}x; CPU per board {v['cpu_per_board_s']:.2f}"
+          f" s (threads), {vp['cpu_per_board_s']:.2f} s (processes)", flush=True)
     if not args.no_pace:
         out["paced"] = throughput(args.slots, True, limits, 1)
         p = out["paced"]
