@@ -112,3 +112,15 @@ def test_the_shared_instruments_were_taken_in_turn(station_run):
     waits = [m.measured_value.value for r in results for p in r.record.phases
              for n, m in p.measurements.items() if n == "instrument_wait_s"]
     assert waits and all(w >= 0 for w in waits)
+
+
+def test_the_docs_list_every_phase_measurement_and_fault():
+    from pathlib import Path
+
+    text = (Path(__file__).resolve().parent.parent / "docs" / "bringup.md").read_text()
+    for check in procedure.CHECKS:
+        assert f"{check.title} (`{check.id}`)" in text, check.id
+        for name in check.measurements:
+            assert f"`{name}`" in text, name
+    for name in FAULTS:
+        assert f"| `{name}` |" in text, name
