@@ -192,3 +192,24 @@ def test_slots_in_processes_share_the_lock_and_report_to_the_station(tmp_path):
     assert station.lock.grants[5:] == ["slot 0 (SN-D001)"] and station.lock.owner is None
     assert sorted(p.name.split(".")[0] for p in tmp_path.glob("*.json")) == [
         "SN-D001", "SN-D002", "SN-D003"]
+
+
+def test_a_slot_process_that_dies_ends_its_slot_only(tmp_path):
+    quiet_openhtf()
+    station = Station(open_slots(2), ["SN-E001", "SN-E002"], out_dir=tmp_path,
+                      workers="processes")
+    blink = procedure.CHECK_BY_ID["led1_blink"].title
+    killed = []
+
+    def kill(view):
+        if view.slot == 1 and view.phase == blink and not killed:
+            killed.append(station.processes[1].pid)
+            os.kill(killed[0], signal.SIGKILL)
+
+    station.status.subscribe(kill)
+    good, dead = station.run()
+    assert killed and good.passed
+    assert dead.outcome == "ERROR" and "process died" in dead.message
+    assert station.status.snapshot()[1].state == "error"
+    assert station.lock.owner is None
+    assert [p.name.split(".")[0] for p in tmp_path.glob("*.json")] == ["SN-E001"]

@@ -224,6 +224,7 @@ class Station:
             self.callbacks = record_callbacks(self.out_dir, batch=self.batch,
                                               station=self.station, db_url=self.db_url)
         self.contexts: list[SlotContext] = []
+        self.processes: list = []  # the slots' processes (workers="processes")
         if self.workers not in ("threads", "processes"):
             raise ValueError(f"workers = {self.workers!r}: threads or processes")
 
@@ -324,11 +325,14 @@ class Station:
             proc.start()
             child.close()
             chans.append((ctx, proc, parent))
+        self.processes = [c[1] for c in chans]
         results: list[SlotResult | None] = [None] * len(chans)
+        # Every phase may take its timeout, and wait for the instruments before it.
+        deadline = (len(self.phases) + 1) * (self.phase_timeout_s + self.lock_timeout_s)
 
         def serve(i: int) -> None:
             ctx, proc, conn = chans[i]
-            results[i] = workers.serve_child(ctx, proc, conn, self.lock)
+            results[i] = workers.serve_child(ctx, proc, conn, self.lock, deadline)
 
         threads = [threading.Thread(target=serve, args=(i,), daemon=True)
                    for i in range(len(chans))]

@@ -106,9 +106,10 @@ def child_main(station: Station, ctx: SlotContext, conn: Connection) -> None:
         os._exit(code)  # no atexit, no inherited handlers: the station's process owns those
 
 
-def serve_child(ctx: SlotContext, proc: BaseProcess, conn: Connection,
-                lock: FifoLock) -> SlotResult:
-    """The station's side of one slot's process, until its result (or its death)."""
+def serve_child(ctx: SlotContext, proc: BaseProcess, conn: Connection, lock: FifoLock,
+                deadline_s: float) -> SlotResult:
+    """The station's side of one slot's process, until its result, its death, or
+    `deadline_s` (then the process is killed: a slot whose process hangs outside a phase)."""
     from hil.bringup.station import SlotResult
 
     tokens: dict[Any, object] = {}
@@ -130,8 +131,18 @@ def serve_child(ctx: SlotContext, proc: BaseProcess, conn: Connection,
             lock.release_owner(who)
 
     result: SlotResult | None = None
+    why = "died"
+    end = time.monotonic() + deadline_s
     while result is None:
         try:
+            if not conn.poll(0.5):
+                if not proc.is_alive():
+                    break
+                if time.monotonic() > end:
+                    why = f"did not finish within {deadline_s:g} s and was killed"
+                    proc.kill()
+                    break
+                continue
             msg = conn.recv()
         except (EOFError, OSError):
             break
@@ -154,7 +165,7 @@ def serve_child(ctx: SlotContext, proc: BaseProcess, conn: Connection,
     if result is None:
         code = proc.exitcode
         result = SlotResult(ctx.config.slot, ctx.serial, "ERROR", None,
-                            f"the slot's process died (exit status {code}) before its "
+                            f"the slot's process {why} (exit status {code}) before its "
                             "result; its record may be missing")
         ctx.status.update(ctx.config.slot, state="error", finished=time.time(),
                           message=result.message)
