@@ -65,13 +65,14 @@ def throughput(slots: int, pace: bool, limits, rounds: int, workers: str = "thre
     speed-up in boards per second and the CPU (harness, engines) per board."""
     if one is None:
         one = min(station_run(1, pace=pace, limits=limits)[0] for _ in range(rounds))
-    best = None
-    for _ in range(rounds):
+    best: tuple[float, list, float] | None = None
+    for _ in range(max(1, rounds)):
         c0 = _cpu()
         wall, results, _ = station_run(slots, pace=pace, limits=limits, workers=workers)
         cpu = _cpu() - c0
         if best is None or wall < best[0]:
             best = (wall, results, cpu)
+    assert best is not None
     many, results, cpu = best
     ok = sum(r.passed for r in results)
     return {"one_s": round(one, 3), f"{slots}_s": round(many, 3), "passed": ok,
