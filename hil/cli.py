@@ -16,6 +16,7 @@ COMMAND_MODULES = (
     "hil.fuzz.arrival_cli",  # arrival
     "hil.capture.cli",  # capture, tap, decode, stats, view, export
     "hil.robot.cli",  # umbmark
+    "hil.farm.cli",  # farm
 )
 
 

@@ -6,6 +6,7 @@
     make_target("/dev/ttyUSB0")             a real board (any pyserial URL or device path)
     make_target("socket://127.0.0.1:5000")
     make_target("serial:loop://")           the explicit form
+    make_target("zenoh://bench-1")          a rig of the farm (hil/farm, docs/farm.md)
 
 Other packages add targets through the `hil.targets` entry-point group (name -> factory
 taking the spec's argument and keyword options), as python-can's interfaces do.
@@ -80,7 +81,23 @@ def _serial(arg: str, **opts) -> Target:
     return SerialBoardTarget(arg, **opts)
 
 
-_BUILTIN: dict[str, Callable[..., Target]] = {"sim": _sim, "pty-sim": _pty_sim, "serial": _serial}
+def _zenoh(arg: str, **opts) -> Target:
+    from hil.farm.client import target_factory
+
+    return target_factory(arg, **opts)
+
+
+_zenoh.url_scheme = True  # type: ignore[attr-defined]  # "zenoh://RIG" is this target's
+
+
+_BUILTIN: dict[str, Callable[..., Target]] = {"sim": _sim, "pty-sim": _pty_sim, "serial": _serial,
+                                              "zenoh": _zenoh}
+
+
+def _own_url(reg: dict[str, Callable[..., Target]], name: str, arg: str) -> bool:
+    """True when "name:arg" is for target `name`: "name:arg", or "name://..." of a target
+    whose URLs are its own (url_scheme), not a pyserial URL."""
+    return name in reg and (not arg.startswith("//") or getattr(reg[name], "url_scheme", False))
 
 
 def _registry() -> dict[str, Callable[..., Target]]:
@@ -101,7 +118,7 @@ def make_target(spec: str, **opts) -> Target:
     if spec in reg:
         return reg[spec]("", **opts)
     name, sep, arg = spec.partition(":")
-    if sep and name in reg and not arg.startswith("//"):
+    if sep and _own_url(reg, name, arg):
         return reg[name](arg, **opts)
     if "://" in spec or spec.startswith("/") or spec.upper().startswith("COM"):
         return reg["serial"](spec, **opts)
@@ -130,7 +147,7 @@ def check_target(spec: str, names: Iterable[str] | None = None) -> None:
             raise ValueError(f"target {spec!r} is not supported here: {listing}")
         return
     name, sep, arg = spec.partition(":")
-    if sep and name in reg and not arg.startswith("//"):
+    if sep and _own_url(reg, name, arg):
         if name != "serial":
             if name not in allowed:
                 raise ValueError(f"target {spec!r} is not supported here: {listing}")
