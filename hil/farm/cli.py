@@ -3,7 +3,7 @@
     hil farm serve --name bench-1 --target sim [--bench FILE] [--listen tcp/127.0.0.1:7447]
     hil farm router [--listen tcp/127.0.0.1:7447]      a zenoh router for a lab
     hil farm ls [--json]                               rigs, state, holder, since when
-    hil farm lock bench-1 [--wait S] [-- CMD ...]      hold the lock (while CMD runs)
+    hil farm lock [--wait S] bench-1 [-- CMD ...]      hold the lock (while CMD runs)
     hil farm unlock bench-1 [--force]                  give back (or break) a lock
     hil farm watch bench-1 [--streams uart,pins] [--seconds S] [--json]
 
@@ -76,8 +76,9 @@ def add_parser(subparsers: Any) -> argparse.ArgumentParser:
                     help="seconds to wait while someone else holds it (default 0)")
     lk.add_argument("--owner", default=None, help="who holds it (default user@host:pid)")
     lk.add_argument("--lease", type=float, default=3.0, help="lease seconds (default 3)")
-    lk.add_argument("cmd", nargs=argparse.REMAINDER,
-                    help="-- CMD ...: run CMD with the lock (HIL_FARM_TOKEN), then release")
+    lk.add_argument("cmd", nargs=argparse.REMAINDER, metavar="-- CMD",
+                    help="run CMD with the lock (HIL_FARM_TOKEN), then release it; the "
+                    "options of `lock` go before the rig's name")
     _client_options(lk)
     lk.set_defaults(func=_lock)
 
@@ -247,7 +248,11 @@ def _ls(args: argparse.Namespace) -> int:
 def _lock(args: argparse.Namespace) -> int:
     from hil.farm.client import TOKEN_ENV, FarmError, Lock
 
-    cmd = args.cmd[1:] if args.cmd[:1] == ["--"] else args.cmd
+    cmd = args.cmd[1:] if args.cmd[:1] == ["--"] else list(args.cmd)
+    if cmd and cmd[0].startswith("-"):
+        _err(f"lock: {cmd[0]} after the rig's name: give the options of `lock` before it "
+             "(hil farm lock --wait 10 bench-1 -- CMD)")
+        return 2
     try:
         keys.check_rig_name(args.rig)
         session = _client(args)

@@ -1,0 +1,176 @@
+"""The farm's locks: exclusive among threads and processes, refused to others, released when
+the holder dies (liveliness) or stops renewing (lease), broken on request."""
+
+from __future__ import annotations
+
+import json
+import os
+import signal
+import subprocess
+import sys
+import threading
+import time
+from types import SimpleNamespace
+
+import pytest
+from farm_support import ROOT, Proc, child_env, hil, needs_sim, serving
+
+from hil.farm import keys
+from hil.farm.client import FarmError, Lock, Watch, ZenohTarget, query
+from hil.farm.config import open_session
+from hil.targets.base import StepInputs, StepOutputs
+
+pytestmark = needs_sim
+
+
+@pytest.fixture(scope="module")
+def farm():
+    with serving("rig-a", "--target", "sim") as (proc, ep):
+        yield SimpleNamespace(proc=proc, ep=ep)
+
+
+@pytest.fixture
+def session(farm):
+    s = open_session("client", connect=[farm.ep])
+    yield s
+    s.close()
+
+
+def _state(session) -> dict:
+    return query(session, keys.info("rig-a"))
+
+
+def test_of_threads_locking_at_once_exactly_one_wins(session):
+    barrier = threading.Barrier(8)
+    won: list[Lock] = []
+    refused: list[str] = []
+
+    def attempt(i: int) -> None:
+        lock = Lock(session, "rig-a", owner=f"thread-{i}")
+        barrier.wait()
+        try:
+            won.append(lock.acquire())
+        except FarmError as e:
+            refused.append(str(e))
+
+    threads = [threading.Thread(target=attempt, args=(i,)) for i in range(8)]
+    for t in threads:
+        t.start()
+    for t in threads:
+        t.join(30)
+    try:
+        assert len(won) == 1 and len(refused) == 7
+        assert all(f"locked by {won[0].owner}" in r for r in refused)
+        assert _state(session)["holder"]["owner"] == won[0].owner
+    finally:
+        for lock in won:
+            lock.release()
+    assert _state(session)["state"] == "free"
+
+
+def test_processes_waiting_for_the_lock_never_overlap(farm, tmp_path):
+    log = tmp_path / "spans.txt"
+    body = ("import os, sys, time; t0 = time.time(); time.sleep(0.3); "
+            f"open({str(log)!r}, 'a').write(f'{{t0}} {{time.time()}} "
+            "{os.environ[\"HIL_FARM_TOKEN\"]}\\n')")
+    procs = [subprocess.Popen(hil("farm", "lock", "--wait", "60", "--connect", farm.ep,
+                                  "--owner", f"proc-{i}", "rig-a", "--", sys.executable, "-c",
+                                  body),
+                              cwd=ROOT, env=child_env(), stderr=subprocess.PIPE, text=True)
+             for i in range(3)]
+    try:
+        codes = [p.wait(90) for p in procs]
+    finally:
+        for p in procs:
+            if p.poll() is None:
+                p.kill()
+                p.wait(5)
+    assert codes == [0, 0, 0], [p.stderr.read() for p in procs if p.stderr]
+    spans = sorted(tuple(line.split()) for line in log.read_text().splitlines())
+    assert len(spans) == 3 and len({s[2] for s in spans}) == 3  # three different locks
+    for (_a0, a1, _), (b0, _b1, _) in zip(spans, spans[1:], strict=False):
+        assert float(a1) <= float(b0), f"two holders at once: {spans}"
+
+
+def test_a_locked_rig_refuses_everyone_else_but_observers_still_watch(farm, session):
+    other = open_session("client", connect=[farm.ep])
+    watch = Watch(other, "rig-a", ["uart"])
+    holder = ZenohTarget("rig-a", session=session, owner="holder")
+    holder.open()
+    try:
+        intruder = ZenohTarget("rig-a", session=other, owner="intruder")
+        with pytest.raises(FarmError, match="locked by holder"):
+            intruder.open()
+        intruder.token = "guessed"
+        with pytest.raises(FarmError, match="only its holder may drive it"):
+            intruder._step(1_000_000, StepInputs(), StepOutputs())  # as a raw client would
+        for op, fields in (("write", {"data": b"x"}), ("read_var", {"mc": 0, "name": "id"}),
+                           ("power", {"state": "off"})):
+            with pytest.raises(FarmError, match="only its holder"):
+                intruder.control(op, **fields)
+        time.sleep(0.3)  # the subscription reaches the server
+        holder.write(b"\x01\x02")
+        holder.step(1_000_000, StepInputs(), StepOutputs())
+        deadline = time.monotonic() + 5
+        while watch.stats["uart"].received == 0 and time.monotonic() < deadline:
+            time.sleep(0.05)
+        assert watch.stats["uart"].received >= 1
+    finally:
+        holder.close()
+        watch.close()
+        other.close()
+
+
+def test_a_killed_holder_loses_the_lock_by_liveliness(farm, session):
+    # a lease far longer than the test: only the holder's liveliness token can free it
+    proc = Proc(hil("farm", "lock", "--lease", "120", "--owner", "doomed",
+                    "--connect", farm.ep, "rig-a"))
+    try:
+        assert proc.first["locked"] == "rig-a"
+        assert _state(session)["holder"]["owner"] == "doomed"
+        os.kill(proc.pid, signal.SIGKILL)
+        lock = Lock(session, "rig-a", owner="next").acquire(wait_s=30)
+        lock.release()
+    finally:
+        proc.stop()
+    assert _state(session)["state"] == "free"
+
+
+def test_a_holder_that_stops_renewing_loses_the_lock_by_its_lease(session):
+    live = session.liveliness().declare_token(keys.holder("rig-a", "silent"))
+    try:
+        rep = query(session, keys.lock("rig-a"),
+                    {"op": "acquire", "owner": "silent", "lock_id": "silent", "lease_s": 0.5})
+        with pytest.raises(FarmError, match="locked by silent"):
+            Lock(session, "rig-a").acquire()
+        lock = Lock(session, "rig-a", owner="patient").acquire(wait_s=10)
+        with pytest.raises(FarmError, match="only its holder"):
+            query(session, keys.lock("rig-a"), {"op": "renew", "token": rep["token"]})
+        lock.release()
+    finally:
+        live.undeclare()
+
+
+def test_unlock_force_breaks_a_lock_and_its_holder_is_refused(farm, session):
+    holder = ZenohTarget("rig-a", session=session, owner="stubborn")
+    holder.open()
+    try:
+        out = subprocess.run(hil("farm", "unlock", "rig-a", "--force", "--connect", farm.ep),
+                             cwd=ROOT, env=child_env(), capture_output=True, text=True,
+                             timeout=30)
+        assert out.returncode == 0, out.stderr
+        assert "lock of stubborn broken" in out.stdout
+        with pytest.raises(FarmError, match="not locked"):
+            holder.step(1_000_000, StepInputs(), StepOutputs())
+    finally:
+        holder.close()
+
+
+def test_lock_refused_while_held_exits_1_with_the_holder(farm, session):
+    with Lock(session, "rig-a", owner="first"):
+        out = subprocess.run(hil("farm", "lock", "--connect", farm.ep, "rig-a", "--", "true"),
+                             cwd=ROOT, env=child_env(), capture_output=True, text=True,
+                             timeout=30)
+    assert out.returncode == 1
+    assert "locked by first" in out.stderr
+    assert json.loads(json.dumps(_state(session)))["state"] == "free"
