@@ -1,0 +1,246 @@
+"""Load test of the rig farm (hil/farm, docs/farm.md), on loopback only; stops by itself.
+
+    .venv/bin/python bench/farm_bench.py [--rigs 8] [--clients 16] [--observers 10]
+                                         [--seconds 10] [--json]
+
+One process serves `--rigs` simulated rigs; this process runs `--clients` client threads,
+each locking a free rig (waiting when none is), running a short campaign on it (bring-up, ID
+assignment, status and version requests, a speed setpoint, 50 ms of windows) and releasing
+it, for `--seconds`; meanwhile `--observers` subscribers watch every rig's telemetry. It
+prints:
+
+* the round trip of one 1 ms step through the farm against the same step on a local target
+  (p50/p99, idle, then under the load);
+* the telemetry messages per second fanned out to the observers, and how many they lost
+  (sequence gaps: must be 0);
+* the lock hand-over after a holder process is killed (SIGKILL): from the kill to the next
+  holder's lock.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import signal
+import socket
+import subprocess
+import sys
+import threading
+import time
+from pathlib import Path
+from typing import Any
+
+ROOT = Path(__file__).resolve().parent.parent
+sys.path.insert(0, str(ROOT))
+
+from hil.farm.client import FarmError, Lock, Watch, ZenohTarget  # noqa: E402
+from hil.farm.config import open_session  # noqa: E402
+from hil.farm.stepped import SteppedSim  # noqa: E402
+from hil.targets.base import NS_PER_MS, StepInputs, StepOutputs, Target  # noqa: E402
+from hil.targets.rig import Rig  # noqa: E402
+
+
+def free_port() -> int:
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return int(s.getsockname()[1])
+
+
+def serve(n: int, listen: str) -> int:
+    """The serving process: n simulated rigs, until SIGTERM."""
+    from hil.farm.server import FarmServer
+
+    session = open_session("peer", listen=[listen])
+    server = FarmServer(session)
+    for i in range(n):
+        server.add(f"load-{i + 1}", lambda: SteppedSim(1), log=lambda m: None)
+    stop = threading.Event()
+    signal.signal(signal.SIGTERM, lambda *a: stop.set())
+    print(json.dumps({"serving": n}), flush=True)
+    stop.wait()
+    server.close()
+    session.close()
+    return 0
+
+
+def percentiles(xs: list[float]) -> dict[str, float]:
+    xs = sorted(xs)
+    if not xs:
+        return {"p50_ms": float("nan"), "p99_ms": float("nan"), "n": 0}
+    return {"p50_ms": round(xs[len(xs) // 2] * 1e3, 3),
+            "p99_ms": round(xs[min(len(xs) - 1, int(len(xs) * 0.99))] * 1e3, 3), "n": len(xs)}
+
+
+def step_latency(target: Target, count: int) -> list[float]:
+    """Round trips of `count` empty 1 ms steps on an open target."""
+    out = StepOutputs()
+    inp = StepInputs()
+    lat = []
+    for _ in range(count):
+        t = time.perf_counter()
+        target.step(target.now_ns + NS_PER_MS, inp, out)
+        lat.append(time.perf_counter() - t)
+        out.clear()
+    return lat
+
+
+def client(session: Any, rigs: list[str], stop: threading.Event, stats: dict[str, Any],
+           mu: threading.Lock, idx: int) -> None:
+    """Lock a free rig, run a short campaign, release; again until stopped."""
+    k = idx
+    while not stop.is_set():
+        name = rigs[k % len(rigs)]
+        k += 1
+        target = ZenohTarget(name, session=session, owner=f"client-{idx}")
+        try:
+            target.open()
+        except FarmError:
+            time.sleep(0.005)
+            continue
+        lat: list[float] = []
+        try:
+            with Rig(target, plant="rino") as rig:
+                rig.start(assign_ids="1")
+                mc = rig.mcs[0]
+                ok = mc.read_status() == 0 and mc.version().startswith("dsPID")
+                rig.set_speed(mc, 150)
+                inner = target._step
+
+                def timed(until: int, i: StepInputs, o: StepOutputs, inner: Any = inner,
+                          lat: list[float] = lat) -> None:
+                    t = time.perf_counter()
+                    inner(until, i, o)
+                    lat.append(time.perf_counter() - t)
+
+                target._step = timed  # type: ignore[method-assign]
+                rig.run_ms(50)
+        except FarmError as e:
+            with mu:
+                stats["errors"].append(str(e))
+            continue
+        with mu:
+            stats["campaigns"] += 1
+            stats["campaigns_ok"] += int(ok)
+            stats["lat"].extend(lat)
+
+
+def handover(ep: str, rig: str, session: Any) -> float:
+    """Seconds from the SIGKILL of a holder process to the next holder's lock."""
+    env = {k: v for k, v in os.environ.items() if not k.startswith(("HIL_FARM", "HIL_ZENOH"))}
+    p = subprocess.Popen([sys.executable, "-m", "hil.cli", "farm", "lock", "--lease", "120",
+                          "--connect", ep, rig], cwd=ROOT, env=env, stdout=subprocess.PIPE,
+                         text=True)
+    try:
+        assert p.stdout is not None
+        line = p.stdout.readline()
+        if not line:
+            raise RuntimeError("the holder process did not lock")
+        t0 = time.perf_counter()
+        os.kill(p.pid, signal.SIGKILL)
+        Lock(session, rig, owner="next").acquire(wait_s=30, poll_s=0.002).release()
+        return time.perf_counter() - t0
+    finally:
+        if p.poll() is None:
+            p.kill()
+        p.wait(5)
+
+
+def main() -> int:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    ap.add_argument("--rigs", type=int, default=8)
+    ap.add_argument("--clients", type=int, default=16)
+    ap.add_argument("--observers", type=int, default=10)
+    ap.add_argument("--seconds", type=float, default=10.0)
+    ap.add_argument("--steps", type=int, default=2000, help="steps of the idle latency test")
+    ap.add_argument("--json", action="store_true")
+    ap.add_argument("--serve", type=int, default=0, help=argparse.SUPPRESS)
+    ap.add_argument("--listen", default="", help=argparse.SUPPRESS)
+    args = ap.parse_args()
+    if args.serve:
+        return serve(args.serve, args.listen)
+
+    ep = f"tcp/127.0.0.1:{free_port()}"
+    srv = subprocess.Popen([sys.executable, __file__, "--serve", str(args.rigs), "--listen", ep],
+                           stdout=subprocess.PIPE, text=True)
+    result: dict[str, Any] = {"rigs": args.rigs, "clients": args.clients,
+                              "observers": args.observers, "seconds": args.seconds}
+    try:
+        assert srv.stdout is not None
+        if not srv.stdout.readline():
+            print("farm_bench: the serving process did not start", file=sys.stderr)
+            return 1
+        session = open_session("client", connect=[ep])
+        rigs = [f"load-{i + 1}" for i in range(args.rigs)]
+
+        local = SteppedSim(1)
+        local.open()
+        local_lat = step_latency(local, args.steps)
+        local.close()
+        remote = ZenohTarget(rigs[0], session=session)
+        remote.open()
+        remote_lat = step_latency(remote, args.steps)
+        remote.close()
+        result["idle"] = {"local": percentiles(local_lat), "farm": percentiles(remote_lat)}
+
+        obs_session = open_session("client", connect=[ep])
+        watches = [Watch(obs_session, r) for r in rigs for _ in range(args.observers)]
+        time.sleep(0.5)  # the subscriptions reach the server
+        stats: dict[str, Any] = {"campaigns": 0, "campaigns_ok": 0, "lat": [], "errors": []}
+        mu = threading.Lock()
+        stop = threading.Event()
+        threads = [threading.Thread(target=client, args=(session, rigs, stop, stats, mu, i),
+                                    daemon=True) for i in range(args.clients)]
+        t0 = time.perf_counter()
+        for t in threads:
+            t.start()
+        time.sleep(args.seconds)
+        stop.set()
+        for t in threads:
+            t.join(30)
+        wall = time.perf_counter() - t0
+        time.sleep(0.5)  # the last telemetry arrives
+        received = sum(w.received for w in watches)
+        lost = sum(w.lost for w in watches)
+        reordered = sum(s.reordered for w in watches for s in w.stats.values())
+        for w in watches:
+            w.close()
+        obs_session.close()
+        result["load"] = {
+            "campaigns": stats["campaigns"], "campaigns_ok": stats["campaigns_ok"],
+            "campaigns_per_s": round(stats["campaigns"] / wall, 2),
+            "step": percentiles(stats["lat"]), "errors": len(stats["errors"]),
+            "telemetry_received": received,
+            "telemetry_per_s": round(received / wall, 1), "telemetry_lost": lost,
+            "telemetry_reordered": reordered,
+        }
+        result["handover_s"] = round(handover(ep, rigs[0], session), 3)
+        session.close()
+    finally:
+        srv.terminate()
+        try:
+            srv.wait(10)
+        except subprocess.TimeoutExpired:
+            srv.kill()
+            srv.wait(5)
+    if args.json:
+        print(json.dumps(result, indent=1))
+        return 0
+    idle, load = result["idle"], result["load"]
+    print(f"step round trip, idle: local p50 {idle['local']['p50_ms']} ms p99 "
+          f"{idle['local']['p99_ms']} ms; farm p50 {idle['farm']['p50_ms']} ms p99 "
+          f"{idle['farm']['p99_ms']} ms (target p99 < 2 ms)")
+    print(f"under load ({args.clients} clients, {args.rigs} rigs, {args.observers} observers "
+          f"per rig, {args.seconds:g} s): {load['campaigns']} campaigns "
+          f"({load['campaigns_ok']} ok, {load['campaigns_per_s']}/s), step p50 "
+          f"{load['step']['p50_ms']} ms p99 {load['step']['p99_ms']} ms, "
+          f"{load['errors']} error(s)")
+    print(f"telemetry: {load['telemetry_received']} messages to the observers "
+          f"({load['telemetry_per_s']}/s), {load['telemetry_lost']} lost, "
+          f"{load['telemetry_reordered']} reordered")
+    print(f"lock hand-over after SIGKILL of the holder: {result['handover_s'] * 1e3:.0f} ms")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
