@@ -51,6 +51,9 @@ def add_parser(subparsers: Any) -> argparse.ArgumentParser:
     s.add_argument("--bench", default=None, help="sim: a bench file of nodes only")
     s.add_argument("--mcs", type=int, default=1, help="sim: motor controllers (1..4, default 1)")
     s.add_argument("--firmware", default="dspid", help="sim: the firmware (default dspid)")
+    s.add_argument("--timing", choices=("zero", "timed"), default="",
+                   help="sim: the vmcu's time mode (default: the engine's, timed; fuzz "
+                   "campaigns over the farm need zero)")
     s.add_argument("--listen", action="append", default=None,
                    help=f"endpoint to listen on (repeatable; default {DEFAULT_ENDPOINT}); "
                    "a non-loopback one needs --auth-dictionary or TLS client certificates")
@@ -134,7 +137,7 @@ def _err(msg: str) -> None:
 
 
 def make_served_target(spec: str, *, bench: str | None = None, mcs: int = 1,
-                       firmware: str = "dspid") -> Callable[[], Target]:
+                       firmware: str = "dspid", timing: str = "") -> Callable[[], Target]:
     """A factory of the target `hil farm serve --target` names (a simulated rig behind the
     step interface for 'sim'); ValueError for one it cannot serve."""
     from hil.targets import check_target, make_target
@@ -145,8 +148,8 @@ def make_served_target(spec: str, *, bench: str | None = None, mcs: int = 1,
     if spec == "sim":
         from hil.farm.stepped import SteppedSim
 
-        SteppedSim(mcs, firmware=firmware, bench=bench)  # a bad bench or mcs: refused now
-        return lambda: SteppedSim(mcs, firmware=firmware, bench=bench)
+        SteppedSim(mcs, firmware=firmware, bench=bench, timing=timing)  # bad ones: refused now
+        return lambda: SteppedSim(mcs, firmware=firmware, bench=bench, timing=timing)
     if bench is not None:
         raise ValueError(f"--bench {bench}: a bench file is for --target sim only")
     check_target(spec, ["pty-sim", "serial"])
@@ -177,7 +180,7 @@ def _serve(args: argparse.Namespace) -> int:
     try:
         keys.check_rig_name(args.name)
         make = make_served_target(args.target, bench=args.bench, mcs=args.mcs,
-                                  firmware=args.firmware)
+                                  firmware=args.firmware, timing=args.timing)
         listen = args.listen if args.listen is not None else (
             [] if args.connect else [DEFAULT_ENDPOINT])
         session = open_session("peer", listen=listen, connect=args.connect or [],

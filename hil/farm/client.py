@@ -40,6 +40,20 @@ class FarmError(TargetError):
     """The farm refused or could not do something; the message says what and how to fix it."""
 
 
+class RigGone(FarmError):
+    """The rig did not answer a step: its serving process died or is stuck (not the
+    firmware's doing)."""
+
+
+class FirmwareDied(FarmError):
+    """The firmware of the rig crashed or hung during a step (`died`: crash, hang, killed)."""
+
+    def __init__(self, message: str, died: str, t_ns: int | None) -> None:
+        super().__init__(message)
+        self.died = died
+        self.t_ns = t_ns
+
+
 def default_owner() -> str:
     """Who locks: HIL_FARM_OWNER, else user@host:pid."""
     env = os.environ.get(OWNER_ENV)
@@ -100,7 +114,9 @@ def list_rigs(session: zenoh.Session, *, timeout_s: float = 2.0) -> list[dict[st
     alive = {keys.rig_of(str(r.ok.key_expr)) for r in
              session.liveliness().get(f"{keys.ROOT}/*/alive", timeout=timeout_s) if r.ok}
     infos: dict[str, dict[str, Any]] = {}
-    for r in session.get(f"{keys.ROOT}/*/info", timeout=timeout_s):
+    for r in session.get(f"{keys.ROOT}/*/info", timeout=timeout_s,
+                         target=zenoh.QueryTarget.ALL,
+                         consolidation=zenoh.QueryConsolidation(zenoh.ConsolidationMode.NONE)):
         if r.ok is not None:
             d = wire.decode(r.ok.payload.to_bytes(), "info")
             if isinstance(d, dict) and d.get("name") in alive:
@@ -300,11 +316,18 @@ class ZenohTarget(Target):
                 outputs.notes.extend(x for x in got.notes if x.mc < n)
                 return
             if r.err is not None:
-                raise FarmError(f"{self.description}: "
-                                f"{r.err.payload.to_bytes().decode(errors='replace')}")
+                raw = r.err.payload.to_bytes()
+                try:
+                    d = wire.decode(raw, "step error")
+                except wire.WireError:
+                    d = None
+                if isinstance(d, dict) and "died" in d:
+                    raise FirmwareDied(f"{self.description}: {d['message']}", str(d["died"]),
+                                       d.get("t_ns"))
+                raise FarmError(f"{self.description}: {raw.decode(errors='replace')}")
         lost = f" (the lock was lost: {self.lock.lost})" if self.lock and self.lock.lost else ""
-        raise FarmError(f"{self.description}: no reply to a step within {self.timeout_s:g} s: "
-                        f"the serving process is gone or stuck{lost}")
+        raise RigGone(f"{self.description}: no reply to a step within {self.timeout_s:g} s: "
+                      f"the serving process is gone or stuck{lost}")
 
     def control(self, op: str, timeout_s: float | None = None, **fields: Any) -> dict[str, Any]:
         """One control query (open, close, power, read_var, write, fault, run) with the

@@ -25,8 +25,10 @@ from typing import Any
 import zenoh
 
 from hil.farm import keys, wire
+from hil.farm.stepped import SimDied
 from hil.targets.base import (
     IRQ_HOLD,
+    MAIN_STALL,
     UART_FAULTS,
     VIRTUAL_TIME,
     CapabilityMissing,
@@ -113,7 +115,7 @@ class ServedRig:
                 "open": t.is_open, "state": "locked" if lock else "free",
                 "holder": lock.public() if lock else None, "served_since": self.served_since,
                 "steps": self.steps, "handovers": self.handovers, "pid": os.getpid(),
-                "seq": dict(self._seq),
+                "seq": dict(self._seq), "timing": getattr(t, "timing", None),
             }
 
     def _on_info(self, query: zenoh.Query) -> None:
@@ -212,6 +214,9 @@ class ServedRig:
                 self._expire()
                 self._check_token(token)
                 reply, out = self._step(until_ns, inputs)
+        except SimDied as e:  # the firmware died: the client's campaign records it
+            query.reply_err(wire.encode({"message": str(e), "died": e.died, "t_ns": e.t_ns}))
+            return
         except (FarmRefused, wire.WireError, TargetError, CapabilityMissing, ValueError) as e:
             query.reply_err(str(e).encode())
             return
@@ -323,13 +328,19 @@ class ServedRig:
             if len(flags) != len(data):
                 raise FarmRefused("uart fault: one flag per byte")
             self._pending.uart_faults.append(UartFault(int(req.get("mc", 0)), at, data, flags))
+        elif kind == "main_stall":
+            t.require(MAIN_STALL)
+            hold_main = getattr(t, "hold_main", None)
+            if not callable(hold_main) or not t.is_open:
+                raise FarmRefused(f"rig {self.name}: main stall needs an open simulated rig")
+            hold_main(int(req.get("mc", 0)), int(req.get("t0_ns", at)), int(req["t1_ns"]))
         elif kind == "irq_hold":
             t.require(IRQ_HOLD)
             t0 = int(req.get("t0_ns", at))
             self._pending.hold_irq.append(IrqHold(int(req.get("mc", 0)), str(req["irq"]), t0,
                                                   int(req["t1_ns"])))
         else:
-            raise FarmRefused(f"fault {kind!r}: use uart or irq_hold")
+            raise FarmRefused(f"fault {kind!r}: use uart, irq_hold or main_stall")
         return {"queued": kind}
 
     # ------------------------------------------------------------------ plumbing

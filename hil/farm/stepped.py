@@ -15,12 +15,14 @@ from __future__ import annotations
 from pathlib import Path
 
 from hil.engine.bench import Bench, NodeSpec
-from hil.engine.process import SimCrashed, SimError
+from hil.engine.process import SimCrashed, SimError, SimKilled, SimTimeout
 from hil.engine.session import BenchSession
 from hil.sim import link as v1
 from hil.targets.base import (
+    ANALOG,
     DEBUG_VARS,
     IRQ_HOLD,
+    MAIN_STALL,
     PIN_EVENTS,
     PINS,
     PLANT,
@@ -44,15 +46,49 @@ INPUT_PINS = {"chip_select": "cs", "tx_enable": "txen", "heartbeat": "heartbeat"
 FLAG_BITS = {"": 0, "framing": v1.FRAMING, "parity": v1.PARITY, "break": v1.BREAK}
 
 
+def flag_bits(name: str) -> int:
+    """A byte's line-fault name ("framing", "framing+break", "") as the vmcu's flag bits."""
+    try:
+        return sum(FLAG_BITS[n] for n in name.split("+") if n)
+    except KeyError:
+        raise ValueError(f"line fault {name!r}: use framing, parity, break or several joined "
+                         "with '+'") from None
+
+
+class SimDied(TargetError):
+    """The firmware crashed or hung in a step: `died` is "crash", "hang" or "killed" (the
+    engine killed from outside), `t_ns` when it is known."""
+
+    def __init__(self, message: str, died: str, t_ns: int | None) -> None:
+        super().__init__(message)
+        self.died = died
+        self.t_ns = t_ns
+
+
+def classify(exc: SimError) -> SimDied:
+    """A failed engine run as a SimDied (what the fuzz campaign's drivers tell apart)."""
+    if isinstance(exc, SimKilled):
+        return SimDied(str(exc).splitlines()[0], "killed", None)
+    if isinstance(exc, SimTimeout):
+        return SimDied(str(exc).splitlines()[0], "hang", None)
+    if isinstance(exc, SimCrashed):
+        last = exc.last
+        kind = "hang" if isinstance(last, v1.Hang) or exc.status == 4 else "crash"
+        tail = exc.stderr_tail.strip().splitlines()[-8:]
+        return SimDied("; ".join([str(exc).splitlines()[0], *tail]), kind,
+                       getattr(last, "t_ns", None))
+    return SimDied(str(exc), "crash", None)
+
+
 class SteppedSim(Target):
     """`mcs` bare dsPID controllers on the engine, driven window by window."""
 
     kind = "stepped-sim"
-    capabilities = frozenset({SERIAL, PINS, PIN_EVENTS, PLANT, DEBUG_VARS, UART_FAULTS,
-                              IRQ_HOLD, VIRTUAL_TIME, PWM})
+    capabilities = frozenset({SERIAL, PINS, PIN_EVENTS, PLANT, ANALOG, DEBUG_VARS, UART_FAULTS,
+                              IRQ_HOLD, MAIN_STALL, VIRTUAL_TIME, PWM})
 
     def __init__(self, mcs: int = 1, *, firmware: str = "dspid", bench: str | Path | None = None,
-                 timeout_s: float = 30.0) -> None:
+                 timeout_s: float = 30.0, timing: str = "") -> None:
         super().__init__()
         if bench is not None:
             b = Bench.load(bench)
@@ -66,7 +102,10 @@ class SteppedSim(Target):
         else:
             if not 1 <= mcs <= 4:
                 raise ValueError(f"mcs = {mcs}: a simulated rig has 1 to 4 motor controllers")
-            self.bench_file = Bench(name=f"{mcs} x {firmware} (stepped)", nodes=tuple(
+            if timing not in ("", "zero", "timed"):
+                raise ValueError(f"timing {timing!r}: use zero or timed (docs/vmcu.md)")
+            self.bench_file = Bench(name=f"{mcs} x {firmware}", nodes=tuple(
+                NodeSpec(f"mc{i + 1}", firmware, 0, {}, timing) if timing else
                 NodeSpec(f"mc{i + 1}", firmware) for i in range(mcs)))
         if not 1 <= len(self.bench_file.nodes) <= 4:
             raise ValueError(f"bench {self.bench_file.name!r}: 1 to 4 nodes, not "
@@ -78,8 +117,13 @@ class SteppedSim(Target):
 
     @property
     def description(self) -> str:
-        """'sim (2 x dspid, stepped)'."""
-        return f"sim ({self.bench_file.name})"
+        """'sim (2 x dspid, timed)'."""
+        return f"sim ({self.bench_file.name}, {self.timing})"
+
+    @property
+    def timing(self) -> str:
+        """The vmcu's time mode of the first node ("zero" or "timed")."""
+        return self.bench_file.nodes[0].timing
 
     def _open_target(self) -> None:
         try:
@@ -100,12 +144,19 @@ class SteppedSim(Target):
         assert s is not None
         nodes = s.nodes
         n = len(nodes)
-        for w in inputs.wire:  # the shared RX wire: every controller hears it
-            for node in nodes:
-                node.uart_send(w.data, at=w.t_ns)
-        for f in inputs.uart_faults:
-            _check_mc(f.mc, n, "uart fault")
-            nodes[f.mc].uart_send(f.data, [FLAG_BITS[x] for x in f.flags], at=f.t_ns)
+        # Bytes on the RX wire go out back to back in the order they are queued, so plain
+        # and faulted bytes are queued together in time order (a stable sort: equal times
+        # keep plain before faulted).
+        sends = sorted([(w.t_ns, -1, w.data, None) for w in inputs.wire]
+                       + [(f.t_ns, f.mc, f.data, f.flags) for f in inputs.uart_faults],
+                       key=lambda x: x[0])
+        for t_ns, mc, data, flags in sends:
+            if flags is None:  # the shared RX wire: every controller hears it
+                for node in nodes:
+                    node.uart_send(data, at=t_ns)
+            else:
+                _check_mc(mc, n, "uart fault")
+                nodes[mc].uart_send(data, [flag_bits(x) for x in flags], at=t_ns)
         for p in inputs.pins:
             _check_mc(p.mc, n, f"pin {p.pin}")
             nodes[p.mc].set_pin(INPUT_PINS.get(p.pin, p.pin), p.level, at=p.t_ns)
@@ -124,19 +175,11 @@ class SteppedSim(Target):
             nodes[h.mc].hold_irq(h.irq, h.t0_ns, h.t1_ns)
         try:
             out = s.run_until(until_ns, None, 0, keep=False)
-        except SimCrashed as e:
-            raise TargetError(str(e)) from e
         except SimError as e:
-            raise TargetError(f"{self.description}: {e}") from e
-        groups: list[tuple[int, int, bytearray]] = []  # consecutive bytes of one sender
-        for b in out.bytes:
-            if not 0 <= b.node < n:
-                continue  # the host's own bytes
-            if groups and groups[-1][1] == b.node:
-                groups[-1][2].append(b.byte)
-            else:
-                groups.append((b.done_ns, b.node, bytearray((b.byte,))))
-        outputs.tx.extend(TxChunk(t, mc, bytes(data)) for t, mc, data in groups)
+            raise classify(e) from e
+        # one chunk per byte, each at its own time (a fuzz oracle checks reply timing)
+        outputs.tx.extend(TxChunk(b.done_ns, b.node, bytes((b.byte,))) for b in out.bytes
+                          if 0 <= b.node < n)
         for p in out.pins:
             outputs.pins.append(PinLevel(p.t_ns, p.node, p.pin, 1 if p.state in (1, 3) else 0))
         for w in out.pwm:
@@ -144,6 +187,12 @@ class SteppedSim(Target):
         for note in out.notes:
             outputs.notes.append(TargetNote(note.t_ns, -1 if note.node is None else note.node,
                                             note.text))
+
+    def hold_main(self, mc: int, t0_ns: int, t1_ns: int) -> None:
+        """Starve a controller's main loop during [t0, t1) (applied with the next step)."""
+        assert self.session is not None
+        _check_mc(mc, self.mc_count, "main stall")
+        self.session.nodes[mc].hold_main(t0_ns, t1_ns)
 
     def _read_var(self, mc: int, name: str) -> int:
         assert self.session is not None

@@ -59,10 +59,18 @@ class Config:
     reproducers: Path = SAVE_TO  # fixtures/fuzz/reproducers only when asked (--save-to)
     max_reproducers: int = 5
     progress: bool = False
+    farm: str = ""  # a rig-name pattern: shards over the farm's free matching rigs
+    connect: str | None = None  # the farm's endpoint(s) (default HIL_ZENOH_CONNECT)
 
 
 def make_target(cfg: Config):
-    """The driver of a config's target: 'sim' or a pyserial URL / device path."""
+    """The driver of a config's target: 'sim' or a pyserial URL / device path, or with
+    `farm` the first free rig of the farm that matches (hil/farm/fuzz.py)."""
+    if cfg.farm:
+        from hil.farm.fuzz import FarmDriver, free_rigs
+
+        return FarmDriver(free_rigs(cfg.farm, cfg.connect)[0]["name"], cfg.node_id,
+                          connect=cfg.connect)
     return make_driver(cfg.target, cfg.node_id, cfg.firmware)
 
 
@@ -122,12 +130,13 @@ def _count(res: BatchResult, v: Verdict) -> None:
     c[1] += 1 if v.passed else 0
 
 
-def run_batch(cfg: Config, indices: list[int]) -> BatchResult:
-    """Run these case indices on fresh targets (restarted after a death)."""
+def run_batch(cfg: Config, indices: list[int], driver=None) -> BatchResult:
+    """Run these case indices on fresh targets (restarted after a death); `driver` makes
+    them (default: the config's target)."""
     res = BatchResult()
     todo = list(indices)
     while todo:
-        target = make_target(cfg)
+        target = driver() if driver is not None else make_target(cfg)
         faults, _ = select_faults(cfg, target.capabilities)
         ctx = GenContext(cfg.node_id, capabilities=target.capabilities)
         try:
@@ -260,7 +269,9 @@ def run(cfg: Config) -> Result:
         total.restarts += r.restarts
         progress.update(sum(n for n, _ in r.counts.values()), len(total.findings))
 
-    if cfg.jobs > 1 and cfg.target == "sim":
+    if cfg.farm:
+        _run_farm(cfg, batches, merge)
+    elif cfg.jobs > 1 and cfg.target == "sim":
         _run_pool(cfg, batches, merge)
     else:
         for b in batches:
@@ -344,6 +355,25 @@ def _run_pool(cfg: Config, batches: list[list[int]], merge) -> None:
         _kill_pool(pool)
         raise
     pool.shutdown(wait=True)
+
+
+def _run_farm(cfg: Config, batches: list[list[int]], merge) -> None:
+    """The batches as shards over every free rig of the farm that matches (hil/farm/fuzz.py),
+    merged in batch order; a lost rig's shard is rerun on another."""
+    import sys
+
+    from hil.farm.fuzz import FarmDriver, free_rigs, run_shards
+
+    rigs = [r["name"] for r in free_rigs(cfg.farm, cfg.connect)]
+
+    def one(rig: str, batch: list[int]) -> BatchResult:
+        return run_batch(cfg, batch, lambda: FarmDriver(rig, cfg.node_id, connect=cfg.connect))
+
+    def lost(rig: str, why: str) -> None:
+        print(f"hil fuzz: rig {rig} lost ({why}); its shard is rerun on another rig",
+              file=sys.stderr)
+
+    run_shards(batches, rigs, one, merge, on_lost=lost)
 
 
 def _reproduce(cfg: Config, result: Result) -> None:

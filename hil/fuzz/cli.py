@@ -3,6 +3,7 @@
     hil fuzz --target sim --cases 100000 --seed 1 [--faults checksum,overrun] [--json]
     hil fuzz --target /dev/ttyUSB0 --cases 500        (faults needing the UART model skipped)
     hil fuzz --replay fixtures/fuzz/reproducers/x.json   replay a reproducer, print its verdict
+    hil fuzz --farm ['bench-*'] --cases 20000 --seed 1    shards over the farm's free rigs
 
 Exit status: 0 all cases passed, 1 findings, 2 usage errors, 3 the simulator was killed from
 outside (not a finding), 130 interrupted (SIGINT), 143 terminated (SIGTERM).
@@ -25,7 +26,7 @@ from hil.fuzz.campaign import (
     sigterm_interrupts,
     summary_table,
 )
-from hil.fuzz.drivers import TargetKilled, TargetUnavailable
+from hil.fuzz.drivers import RigsExhausted, TargetKilled, TargetUnavailable
 from hil.fuzz.fault import REGISTRY, GenContext
 from hil.fuzz.reproducer import OUT
 from hil.targets import check_target
@@ -56,6 +57,12 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
     p.add_argument("--no-minimise", action="store_true", help="do not minimise findings")
     p.add_argument("--json", action="store_true", help="print the result as JSON")
     p.add_argument("--replay", type=Path, default=None, help="replay one reproducer file")
+    p.add_argument("--farm", nargs="?", const="*", default="", metavar="PATTERN",
+                   help="run the shards (--batch cases each) on every free rig of the farm "
+                   "whose name matches PATTERN (default *), merged in order (docs/farm.md)")
+    p.add_argument("--connect", default=None,
+                   help="--farm: the farm's endpoint(s) (default HIL_ZENOH_CONNECT, else "
+                   "tcp/127.0.0.1:7447)")
     p.set_defaults(func=main)
     return p
 
@@ -65,7 +72,8 @@ def _config(args) -> Config:
     cfg = Config(target=args.target, cases=args.cases, seed=seed,
                  faults=[f for f in args.faults.split(",") if f], node_id=ord(args.id),
                  batch=args.batch, jobs=args.jobs or default_jobs(), firmware=args.firmware,
-                 minimise=not args.no_minimise, progress=not args.json and sys.stderr.isatty())
+                 minimise=not args.no_minimise, progress=not args.json and sys.stderr.isatty(),
+                 farm=args.farm, connect=args.connect)
     cfg.reproducers = args.reproducers if args.reproducers is not None else (
         args.out / "reproducers")
     return cfg
@@ -101,6 +109,9 @@ def main(args) -> int:
     except TargetKilled as exc:
         print(f"hil fuzz: {exc}; campaign stopped", file=sys.stderr)
         return 3
+    except RigsExhausted as exc:
+        print(f"hil fuzz: {exc}; campaign stopped, no result", file=sys.stderr)
+        return 3
     except TargetUnavailable as exc:
         print(f"hil fuzz: the target could not be opened: {exc}; nothing was tested, no "
               "finding recorded", file=sys.stderr)
@@ -115,7 +126,8 @@ def main(args) -> int:
 def _main(args) -> int:
     """The campaign (or the replay) and its report."""
     try:
-        check_target(args.target, ["sim"])  # before any work: names the bad target or device
+        if not args.farm:  # before any work: names the bad target or device
+            check_target(args.target, ["sim"])
         cfg = _config(args)
         if args.replay is not None:
             return _replay(args, cfg)

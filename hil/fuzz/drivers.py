@@ -48,6 +48,10 @@ class TargetUnavailable(RuntimeError):
     nothing was tested, so it is no finding."""
 
 
+class RigsExhausted(RuntimeError):
+    """A campaign over the farm lost every rig before its shards were done."""
+
+
 class TargetKilled(RuntimeError):
     """The simulator process was killed by a signal from outside: not a firmware failure."""
 

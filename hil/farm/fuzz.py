@@ -1,0 +1,320 @@
+"""Fuzz campaigns over the farm: `hil fuzz --farm [PATTERN]` (docs/farm.md, docs/fuzzing.md).
+
+A campaign's batches (each a list of case indices on a fresh target: hil/fuzz/campaign.py)
+are its shards. Every free rig whose name matches PATTERN runs shards, one after another,
+each on a freshly powered rig under its lock; the results are merged in batch order, so the
+same seed gives the same merged result whatever the number of rigs. A rig that stops
+answering mid-shard (its serving process died, someone broke the lock) is dropped and its
+shard is put back for another rig; a firmware crash or hang is a finding, as on a local sim.
+
+The driver (`FarmDriver`) is the campaign's SimDriver/SerialDriver over the step interface:
+on a rig in virtual time (a served simulator, served with --timing zero) a segment of cases is
+one step with every input placed to the nanosecond; on a wall-clock rig (pty-sim, a board)
+each case is written in real time, window by window, as the serial driver does.
+"""
+
+from __future__ import annotations
+
+import fnmatch
+import queue
+import threading
+from collections.abc import Callable
+from typing import Any
+
+from hil.farm.client import FarmError, FirmwareDied, RigGone, ZenohTarget, list_rigs, shared_session
+from hil.fuzz.case import CurrentSense, HeartbeatGap, HoldRx, Send, StallMain
+from hil.fuzz.drivers import (
+    HEARTBEAT_PHASE_NS,
+    HEARTBEAT_WIDTH_NS,
+    RigsExhausted,
+    Session,
+    TargetDied,
+    TargetKilled,
+    TargetUnavailable,
+)
+from hil.fuzz.model import HEARTBEAT_PERIOD_NS, MS
+from hil.fuzz.oracle import Observation, PinEdge, TxByte
+from hil.fuzz.packets import PacketFactory
+from hil.fuzz.schedule import Segment
+from hil.targets.base import (
+    MAIN_STALL,
+    VIRTUAL_TIME,
+    AnalogLevel,
+    IrqHold,
+    PinLevel,
+    StepInputs,
+    StepOutputs,
+    UartFault,
+    WireBytes,
+)
+from protocol import Decoder, PacketEvent
+
+FLAG_NAMES = ((1, "framing"), (2, "parity"), (4, "break"))  # the vmcu's bits (hil/sim/link)
+WALL_LATENCY_NS = 50 * MS  # a wall-clock rig's replies come late (as SerialDriver's)
+
+
+class RigLost(RuntimeError):
+    """The rig stopped answering (not the firmware's doing): rerun its shard elsewhere."""
+
+
+class FarmDriver:
+    """A campaign's driver on one rig of the farm."""
+
+    def __init__(self, rig: str, node_id: int = ord("1"), *, connect: str | None = None,
+                 lock_wait_s: float = 30.0) -> None:
+        self.rig = rig
+        self.node_id = node_id
+        try:
+            self.target = ZenohTarget(rig, session=shared_session(
+                connect.split(",") if connect else None), lock_wait_s=lock_wait_s)
+        except FarmError as e:  # listed a moment ago, gone now
+            raise RigLost(str(e)) from e
+        self.capabilities = self.target.capabilities
+        self.virtual = VIRTUAL_TIME in self.capabilities
+        # a wall-clock rig is judged as a board is (hil/fuzz/campaign.py: kind "serial")
+        self.kind = "farm" if self.virtual else "serial"
+        self.firmware = str(self.target.info.get("description", rig))
+        timing = self.target.info.get("timing")
+        if self.virtual and timing != "zero":
+            raise ValueError(
+                f"rig {rig} runs the vmcu in {timing or 'an unknown'} time mode; the fuzz "
+                "model assumes zero-time code (docs/fuzzing.md): serve it with "
+                f"`hil farm serve --name {rig} --target sim --timing zero`")
+        self._base = 0
+
+    @property
+    def description(self) -> str:
+        """The rig, for reports."""
+        return self.target.description
+
+    def _died(self, e: FarmError) -> Exception:
+        if isinstance(e, FirmwareDied):
+            if e.died == "killed":
+                return TargetKilled(9, str(e))
+            return TargetDied(e.died, str(e), e.t_ns)
+        if isinstance(e, RigGone) or "only its holder" in str(e) or "not locked" in str(e):
+            return RigLost(str(e))
+        return TargetDied("crash", str(e))
+
+    def _step(self, until_ns: int, inp: StepInputs, out: StepOutputs) -> None:
+        try:
+            self.target.step(until_ns, inp, out)
+        except FarmError as e:
+            raise self._died(e) from e
+
+    def open(self) -> Session:
+        """Lock and power the rig; on a rig in virtual time, assign the ID and learn the
+        version (as SimDriver does)."""
+        try:
+            self.target.open()
+        except RigGone as e:
+            raise RigLost(str(e)) from e
+        except FarmError as e:
+            raise TargetUnavailable(str(e)) from e
+        if not self.virtual:
+            self._base = self.target.now_ns
+            return Session(0, None, 0)
+        inp = StepInputs()
+        inp.pins += [PinLevel(0, 0, "chip_select", 1), PinLevel(0, 0, "tx_enable", 1)]
+        warm = 12 * MS
+        t = HEARTBEAT_PHASE_NS
+        while t < warm:
+            _pulse(inp, t)
+            t += HEARTBEAT_PERIOD_NS
+        fac = PacketFactory()
+        startup = ord("9")
+        if self.node_id != startup:
+            inp.wire.append(WireBytes(1 * MS, fac.raw(startup, ord("I"), bytes((self.node_id,)))))
+        inp.pins.append(PinLevel(3 * MS, 0, "chip_select", 0))
+        inp.wire.append(WireBytes(4 * MS, fac.raw(self.node_id, ord("R"), b"")))
+        inp.wire.append(WireBytes(9 * MS, fac.status_read(self.node_id)))
+        inp.pins.sort(key=lambda p: p.t_ns)
+        out = StepOutputs()
+        self._step(warm, inp, out)
+        version = None
+        for ev in Decoder().feed(b"".join(c.data for c in out.tx)):
+            if isinstance(ev, PacketEvent) and ev.cmd == ord("R") and ev.id == self.node_id:
+                version = ev.data
+        if version is None:
+            raise TargetDied("crash", "no reply to R at start-up (ID assignment failed?)")
+        return Session(warm, version, HEARTBEAT_PHASE_NS)
+
+    def run(self, seg: Segment) -> Observation:
+        """A segment's inputs in one step (virtual time), or case by case in wall time."""
+        return self._run_virtual(seg) if self.virtual else self._run_wall(seg)
+
+    def _run_virtual(self, seg: Segment) -> Observation:
+        inp = StepInputs()
+        gaps: list[tuple[int, int]] = []
+        for p in seg.cases:
+            s = p.case.start_ns
+            for a in p.case.actions:
+                if isinstance(a, Send):
+                    if a.flags:
+                        inp.uart_faults.append(UartFault(0, s + a.t, a.data, tuple(
+                            _flag_name(f) for f in a.flags)))
+                    else:
+                        inp.wire.append(WireBytes(s + a.t, a.data))
+                elif isinstance(a, HoldRx):
+                    inp.hold_irq.append(IrqHold(0, "U1RX", s + a.t, s + a.t1))
+                elif isinstance(a, StallMain):
+                    if MAIN_STALL not in self.capabilities:
+                        raise ValueError(f"rig {self.rig} cannot stall the main loop")
+                    self._main_stall(s + a.t, s + a.t1)
+                elif isinstance(a, HeartbeatGap):
+                    gaps.append((s + a.t, s + a.t1))
+                elif isinstance(a, CurrentSense):
+                    inp.adc.append(AnalogLevel(0, s + a.t, 1, a.volts))
+        self._heartbeats(inp, seg.start_ns, seg.end_ns, gaps)
+        out = StepOutputs()
+        self._step(seg.end_ns, inp, out)
+        return Observation([TxByte(c.t_ns, b) for c in out.tx for b in c.data],
+                           [PinEdge(p.t_ns, p.pin, _state(p)) for p in out.pins])
+
+    def _main_stall(self, t0_ns: int, t1_ns: int) -> None:
+        try:
+            self.target.control("fault", kind="main_stall", mc=0, t0_ns=t0_ns, t1_ns=t1_ns)
+        except FarmError as e:
+            raise self._died(e) from e
+
+    @staticmethod
+    def _heartbeats(inp: StepInputs, t0: int, t1: int, gaps: list[tuple[int, int]]) -> None:
+        period = HEARTBEAT_PERIOD_NS
+        k = -((-(t0 - HEARTBEAT_PHASE_NS)) // period)
+        t = k * period + HEARTBEAT_PHASE_NS
+        gaps.sort()
+        g = 0
+        while t < t1:
+            while g < len(gaps) and gaps[g][1] <= t:
+                g += 1
+            if not (g < len(gaps) and gaps[g][0] <= t < gaps[g][1]):
+                _pulse(inp, t)
+            t += period
+
+    def _run_wall(self, seg: Segment) -> Observation:
+        obs = Observation()
+        base = self.target.now_ns - seg.start_ns
+        writes = sorted(((p.case.start_ns + a.t, a.data) for p in seg.cases
+                         for a in p.case.actions if isinstance(a, Send)), key=lambda w: w[0])
+        end = seg.end_ns + WALL_LATENCY_NS
+        k = 0
+        inp, out = StepInputs(), StepOutputs()
+        while self.target.now_ns - base < end:
+            now = self.target.now_ns
+            until = now + MS
+            inp.clear()
+            while k < len(writes) and writes[k][0] + base < until:
+                inp.wire.append(WireBytes(now, writes[k][1]))
+                k += 1
+            out.clear()
+            self._step(until, inp, out)
+            obs.tx.extend(TxByte(c.t_ns - base, b) for c in out.tx for b in c.data)
+        obs.tx = [TxByte(min(t, seg.end_ns - 1), b) for t, b in obs.tx]
+        return obs
+
+    def close(self) -> None:
+        """Power off and release the rig (a rig already gone too)."""
+        try:
+            self.target.close()
+        except Exception:  # noqa: BLE001 - a dying rig must not stop the campaign
+            pass
+
+
+def _pulse(inp: StepInputs, t: int) -> None:
+    inp.pins.append(PinLevel(t, 0, "heartbeat", 1))
+    inp.pins.append(PinLevel(t + HEARTBEAT_WIDTH_NS, 0, "heartbeat", 0))
+
+
+def _flag_name(bits: int) -> str:
+    return "+".join(name for bit, name in FLAG_NAMES if bits & bit)
+
+
+def _state(p: PinLevel) -> str:
+    if p.pin == "tx":
+        return "driven" if p.level else "z"
+    return "1" if p.level else "0"
+
+
+def free_rigs(pattern: str, connect: str | None = None) -> list[dict[str, Any]]:
+    """The free rigs whose names match `pattern`; ValueError when there is none, or when they
+    differ in capabilities (the same seed must give the same cases on each)."""
+    rigs = list_rigs(shared_session(connect.split(",") if connect else None))
+    match = [r for r in rigs if fnmatch.fnmatchcase(r["name"], pattern)]
+    free = [r for r in match if r.get("state") == "free"]
+    if not free:
+        busy = ", ".join(f"{r['name']} ({r.get('state')})" for r in match) or "none"
+        raise ValueError(f"--farm {pattern}: no free rig matches (matching: {busy}); "
+                         "`hil farm ls` lists the rigs")
+    caps = {tuple(r.get("capabilities", ())) for r in free}
+    if len(caps) > 1:
+        raise ValueError(
+            f"--farm {pattern}: the free rigs differ in capabilities "
+            f"({'; '.join(r['name'] + ': ' + ','.join(r['capabilities']) for r in free)}); "
+            "narrow the pattern to rigs of one kind")
+    return free
+
+
+def run_shards(batches: list[list[int]], rigs: list[str],
+               run: Callable[[str, list[int]], Any], merge: Callable[[Any], None],
+               on_lost: Callable[[str, str], None] | None = None) -> None:
+    """Run `run(rig, batch)` for every batch over the rigs (a thread per rig), merging the
+    results in batch order; a rig that raises RigLost is dropped and its batch rerun by
+    another. RigsExhausted when every rig is lost before the batches are done."""
+    todo: queue.Queue[int] = queue.Queue()
+    for i in range(len(batches)):
+        todo.put(i)
+    done: dict[int, Any] = {}  # finished, not merged yet
+    finished = [0]
+    cond = threading.Condition()
+    alive = set(rigs)
+    failure: list[BaseException] = []
+
+    def worker(rig: str) -> None:
+        while True:
+            with cond:
+                if failure or finished[0] == len(batches):
+                    return
+            try:
+                i = todo.get(timeout=0.05)
+            except queue.Empty:
+                continue
+            try:
+                res = run(rig, batches[i])
+            except RigLost as e:
+                todo.put(i)
+                with cond:
+                    alive.discard(rig)
+                    cond.notify_all()
+                if on_lost is not None:
+                    on_lost(rig, str(e))
+                return
+            except BaseException as e:  # noqa: BLE001 - handed to the campaign's thread
+                with cond:
+                    failure.append(e)
+                    cond.notify_all()
+                return
+            with cond:
+                done[i] = res
+                finished[0] += 1
+                cond.notify_all()
+
+    threads = [threading.Thread(target=worker, args=(r,), name=f"shard-{r}", daemon=True)
+               for r in rigs]
+    for t in threads:
+        t.start()
+    nxt = 0
+    with cond:
+        while nxt < len(batches):
+            while nxt in done:
+                merge(done.pop(nxt))
+                nxt += 1
+            if nxt >= len(batches):
+                break
+            if failure:
+                raise failure[0]
+            if not alive:
+                raise RigsExhausted(f"every rig of the farm was lost with {len(batches) - nxt} "
+                                   "shard(s) left; see the messages above")
+            cond.wait(0.1)
+    for t in threads:
+        t.join(1)

@@ -1,0 +1,132 @@
+"""Fuzz campaigns over the farm (hil/farm/fuzz.py): shards on every free rig, the same merged
+result whatever the number of rigs (and the same as on the local simulator), a rig lost
+mid-shard has its shard rerun elsewhere."""
+
+from __future__ import annotations
+
+import json
+import os
+import signal
+import subprocess
+import time
+from types import SimpleNamespace
+
+import pytest
+from farm_support import ROOT, Proc, child_env, endpoint, hil, needs_sim
+
+from hil.farm import fuzz as farm_fuzz
+from hil.fuzz import campaign
+from hil.fuzz.drivers import RigsExhausted
+
+pytestmark = needs_sim
+
+CASES, BATCH = 240, 40
+
+
+@pytest.fixture(scope="module")
+def farm():
+    """A router and two serving processes (fz-1, fz-2) joined to it, zero-time vmcu."""
+    ep = endpoint()
+    procs = [Proc(hil("farm", "router", "--listen", ep))]
+    try:
+        for name in ("fz-1", "fz-2"):
+            procs.append(Proc(hil("farm", "serve", "--name", name, "--target", "sim",
+                                  "--timing", "zero", "--connect", ep)))
+        deadline = time.monotonic() + 10
+        while len(_free("fz-*", ep)) < 2:
+            assert time.monotonic() < deadline, "the rigs did not appear on the router"
+            time.sleep(0.1)
+        yield SimpleNamespace(ep=ep, servers={"fz-1": procs[1], "fz-2": procs[2]})
+    finally:
+        for p in reversed(procs):
+            p.stop()
+
+
+def _free(pattern: str, ep: str) -> list[dict]:
+    try:
+        return farm_fuzz.free_rigs(pattern, ep)
+    except ValueError:
+        return []
+
+
+def _cfg(**kw) -> campaign.Config:
+    return campaign.Config(cases=CASES, batch=BATCH, seed=7, minimise=False, **kw)
+
+
+def _same(a: campaign.Result, b: campaign.Result) -> None:
+    assert a.counts == b.counts
+    assert [f.to_json() for f in a.findings] == [f.to_json() for f in b.findings]
+    assert a.virtual_s == b.virtual_s and a.skipped == b.skipped
+
+
+@pytest.fixture(scope="module")
+def local() -> campaign.Result:
+    return campaign.run(_cfg())
+
+
+def test_the_same_seed_gives_the_same_result_on_one_rig_two_rigs_and_locally(farm, local):
+    both = campaign.run(_cfg(farm="fz-*", connect=farm.ep))
+    one = campaign.run(_cfg(farm="fz-2", connect=farm.ep))
+    assert both.cases == CASES
+    _same(both, one)
+    _same(both, local)
+
+
+def test_a_rig_killed_mid_shard_has_its_shard_rerun_on_another(farm, local, monkeypatch):
+    killed: list[str] = []
+    original = farm_fuzz.FarmDriver._run_virtual
+
+    def kill_first(self, seg):
+        if self.rig == "fz-1" and not killed:
+            killed.append(self.rig)
+            os.kill(farm.servers["fz-1"].pid, signal.SIGKILL)
+            farm.servers["fz-1"].p.wait(5)
+        return original(self, seg)
+
+    monkeypatch.setattr(farm_fuzz.FarmDriver, "_run_virtual", kill_first)
+    result = campaign.run(_cfg(farm="fz-*", connect=farm.ep))
+    assert killed == ["fz-1"]
+    _same(result, local)
+
+
+def test_run_shards_reruns_a_lost_shard_and_stops_when_every_rig_is_lost():
+    batches = [[i] for i in range(6)]
+    calls: list[tuple[str, int]] = []
+
+    def run(rig: str, batch: list[int]) -> int:
+        calls.append((rig, batch[0]))
+        if rig == "a" and batch[0] >= 1:
+            raise farm_fuzz.RigLost("a went away")
+        time.sleep(0.01)
+        return batch[0] * 10
+
+    merged: list[int] = []
+    farm_fuzz.run_shards(batches, ["a", "b"], run, merged.append)
+    assert merged == [0, 10, 20, 30, 40, 50]  # in batch order, every batch once
+    lost_batch = next(b for r, b in calls if r == "a" and b >= 1)
+    assert ("b", lost_batch) in calls
+
+    def always_lost(rig: str, batch: list[int]) -> int:
+        raise farm_fuzz.RigLost("gone")
+
+    with pytest.raises(RigsExhausted, match="every rig of the farm was lost"):
+        farm_fuzz.run_shards(batches, ["a", "b"], always_lost, merged.append)
+
+
+def test_fuzz_farm_with_no_matching_rig_exits_2_naming_the_pattern(farm):
+    out = subprocess.run(hil("fuzz", "--farm", "nothing-*", "--connect", farm.ep, "--cases",
+                             "10", "--json"), cwd=ROOT, env=child_env(), capture_output=True,
+                         text=True, timeout=60)
+    assert out.returncode == 2
+    assert "--farm nothing-*: no free rig matches" in out.stderr
+
+
+def test_fuzz_farm_from_the_command_line_prints_the_merged_result(farm, local):
+    out = subprocess.run(hil("fuzz", "--farm", "fz-*", "--connect", farm.ep, "--cases",
+                             str(CASES), "--batch", str(BATCH), "--seed", "7", "--no-minimise",
+                             "--json"), cwd=ROOT, env=child_env(), capture_output=True,
+                         text=True, timeout=120)
+    assert out.returncode in (0, 1), out.stderr
+    doc = json.loads(out.stdout)
+    assert doc["cases"] == CASES and doc["target"].startswith("zenoh://fz-")
+    assert doc["faults"] == local.to_json()["faults"]
