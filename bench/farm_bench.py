@@ -14,7 +14,10 @@ prints:
 * the telemetry messages per second fanned out to the observers, and how many they lost
   (sequence gaps: must be 0);
 * the lock hand-over after a holder process is killed (SIGKILL): from the kill to the next
-  holder's lock.
+  holder's lock;
+* with --fuzz-rigs N (default 4; 0 skips it): a fuzz campaign over the farm (`hil fuzz
+  --farm`) on one wall-paced simulated rig (pty-sim: the simulator in real time behind a
+  pty), then on N of them, in cases per second (the farm should scale: >= 3.5x on 4 rigs).
 """
 
 from __future__ import annotations
@@ -146,6 +149,45 @@ def handover(ep: str, rig: str, session: Any) -> float:
         p.wait(5)
 
 
+def fuzz_scaling(rigs: int, cases_per_rig: int, batch: int) -> dict[str, Any]:
+    """Cases/s of `hil fuzz --farm` on 1 and on `rigs` pty-sim rigs behind one router."""
+    from hil.fuzz import campaign
+
+    ep = f"tcp/127.0.0.1:{free_port()}"
+    env = {k: v for k, v in os.environ.items() if not k.startswith(("HIL_FARM", "HIL_ZENOH"))}
+    cmd = [sys.executable, "-m", "hil.cli", "farm"]
+    procs = [subprocess.Popen([*cmd, "router", "--listen", ep], cwd=ROOT, env=env,
+                              stdout=subprocess.PIPE, text=True)]
+    try:
+        procs[0].stdout.readline()  # type: ignore[union-attr]
+        for i in range(rigs):
+            procs.append(subprocess.Popen([*cmd, "serve", "--name", f"wall-{i + 1}", "--target",
+                                           "pty-sim", "--connect", ep], cwd=ROOT, env=env,
+                                          stdout=subprocess.PIPE, stderr=subprocess.DEVNULL,
+                                          text=True))
+        for p in procs[1:]:
+            p.stdout.readline()  # type: ignore[union-attr]
+        time.sleep(0.5)
+        out: dict[str, Any] = {}
+        for label, pattern, n in (("one", "wall-1", 1), ("all", "wall-*", rigs)):
+            cfg = campaign.Config(cases=cases_per_rig * n, batch=batch, seed=1, minimise=False,
+                                  node_id=ord("9"), farm=pattern, connect=ep)
+            res = campaign.run(cfg)
+            out[label] = {"rigs": n, "cases": res.cases, "wall_s": round(res.wall_s, 2),
+                          "cases_per_s": round(res.cases / res.wall_s, 2)}
+        out["speed_up"] = round(out["all"]["cases_per_s"] / out["one"]["cases_per_s"], 2)
+        return out
+    finally:
+        for p in reversed(procs):
+            p.terminate()
+        for p in procs:
+            try:
+                p.wait(10)
+            except subprocess.TimeoutExpired:
+                p.kill()
+                p.wait(5)
+
+
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--rigs", type=int, default=8)
@@ -153,6 +195,11 @@ def main() -> int:
     ap.add_argument("--observers", type=int, default=10)
     ap.add_argument("--seconds", type=float, default=10.0)
     ap.add_argument("--steps", type=int, default=2000, help="steps of the idle latency test")
+    ap.add_argument("--fuzz-rigs", type=int, default=4,
+                    help="pty-sim rigs of the fuzz scaling test (0: skip it)")
+    ap.add_argument("--fuzz-cases", type=int, default=40, help="fuzz cases per rig")
+    ap.add_argument("--fuzz-batch", type=int, default=20, help="cases per shard")
+    ap.add_argument("--skip-load", action="store_true", help="only the fuzz scaling test")
     ap.add_argument("--json", action="store_true")
     ap.add_argument("--serve", type=int, default=0, help=argparse.SUPPRESS)
     ap.add_argument("--listen", default="", help=argparse.SUPPRESS)
@@ -160,11 +207,30 @@ def main() -> int:
     if args.serve:
         return serve(args.serve, args.listen)
 
+    result: dict[str, Any] = {"rigs": args.rigs, "clients": args.clients,
+                              "observers": args.observers, "seconds": args.seconds}
+    if not args.skip_load and load_test(args, result):
+        return 1
+    if args.fuzz_rigs:
+        result["fuzz"] = fuzz_scaling(args.fuzz_rigs, args.fuzz_cases, args.fuzz_batch)
+    if args.json:
+        print(json.dumps(result, indent=1))
+        return 0
+    if not args.skip_load:
+        report(args, result)
+    if args.fuzz_rigs:
+        f = result["fuzz"]
+        print(f"fuzz over the farm, wall-paced pty-sim rigs: 1 rig {f['one']['cases_per_s']} "
+              f"cases/s, {f['all']['rigs']} rigs {f['all']['cases_per_s']} cases/s: "
+              f"{f['speed_up']}x (target >= 3.5x on 4)")
+    return 0
+
+
+def load_test(args: argparse.Namespace, result: dict[str, Any]) -> int:
+    """The load test's figures into `result`; 1 if the serving process did not start."""
     ep = f"tcp/127.0.0.1:{free_port()}"
     srv = subprocess.Popen([sys.executable, __file__, "--serve", str(args.rigs), "--listen", ep],
                            stdout=subprocess.PIPE, text=True)
-    result: dict[str, Any] = {"rigs": args.rigs, "clients": args.clients,
-                              "observers": args.observers, "seconds": args.seconds}
     try:
         assert srv.stdout is not None
         if not srv.stdout.readline():
@@ -223,9 +289,11 @@ def main() -> int:
         except subprocess.TimeoutExpired:
             srv.kill()
             srv.wait(5)
-    if args.json:
-        print(json.dumps(result, indent=1))
-        return 0
+    return 0
+
+
+def report(args: argparse.Namespace, result: dict[str, Any]) -> None:
+    """The load test's figures, printed."""
     idle, load = result["idle"], result["load"]
     print(f"step round trip, idle: local p50 {idle['local']['p50_ms']} ms p99 "
           f"{idle['local']['p99_ms']} ms; farm p50 {idle['farm']['p50_ms']} ms p99 "
@@ -239,7 +307,6 @@ def main() -> int:
           f"({load['telemetry_per_s']}/s), {load['telemetry_lost']} lost, "
           f"{load['telemetry_reordered']} reordered")
     print(f"lock hand-over after SIGKILL of the holder: {result['handover_s'] * 1e3:.0f} ms")
-    return 0
 
 
 if __name__ == "__main__":

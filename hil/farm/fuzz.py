@@ -192,22 +192,27 @@ class FarmDriver:
             t += period
 
     def _run_wall(self, seg: Segment) -> Observation:
+        """Each send written when its time comes (those due within 1 ms together), as
+        SerialDriver does; one step per write (the rig writes, then lets wall time pass up to
+        the next one), the bytes read time-stamped by the rig as they arrive."""
         obs = Observation()
         base = self.target.now_ns - seg.start_ns
         writes = sorted(((p.case.start_ns + a.t, a.data) for p in seg.cases
                          for a in p.case.actions if isinstance(a, Send)), key=lambda w: w[0])
-        end = seg.end_ns + WALL_LATENCY_NS
+        end = base + seg.end_ns + WALL_LATENCY_NS
         k = 0
         inp, out = StepInputs(), StepOutputs()
-        while self.target.now_ns - base < end:
+        while True:
             now = self.target.now_ns
-            until = now + MS
             inp.clear()
-            while k < len(writes) and writes[k][0] + base < until:
+            while k < len(writes) and writes[k][0] + base < now + MS:  # due within 1 ms
                 inp.wire.append(WireBytes(now, writes[k][1]))
                 k += 1
+            if now >= end and k == len(writes):
+                break
+            until = min(writes[k][0] + base, end) if k < len(writes) else end
             out.clear()
-            self._step(until, inp, out)
+            self._step(max(until, now), inp, out)
             obs.tx.extend(TxByte(c.t_ns - base, b) for c in out.tx for b in c.data)
         obs.tx = [TxByte(min(t, seg.end_ns - 1), b) for t, b in obs.tx]
         return obs

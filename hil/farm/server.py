@@ -213,7 +213,10 @@ class ServedRig:
             with self.mutex:
                 self._expire()
                 self._check_token(token)
-                reply, out = self._step(until_ns, inputs)
+                try:
+                    reply, out = self._step(until_ns, inputs)
+                finally:
+                    self._touch()
         except SimDied as e:  # the firmware died: the client's campaign records it
             query.reply_err(wire.encode({"message": str(e), "died": e.died, "t_ns": e.t_ns}))
             return
@@ -269,53 +272,66 @@ class ServedRig:
         self._answer(query, lambda req: self._control(op, req))
 
     def _control(self, op: str, req: dict[str, Any]) -> dict[str, Any]:
-        t = self.target
         with self.mutex:
             self._expire()
             self._check_token(req.get("token"))
-            if op == "open":
-                t.open()
-                return {"now_ns": t.now_ns}
-            if op == "close":
+            try:
+                return self._control_held(op, req)
+            finally:
+                self._touch()
+
+    def _touch(self) -> None:
+        """The holder is active: its lease runs from now (a step or an open that outlasts
+        the lease, during which its renewals wait for the rig, does not lose the lock)."""
+        if self.lock is not None:
+            self.lock.expires = max(self.lock.expires, time.monotonic() + self.lock.lease_s)
+
+    def _control_held(self, op: str, req: dict[str, Any]) -> dict[str, Any]:
+        """One control query (the rig's mutex held, the token checked)."""
+        t = self.target
+        if op == "open":
+            t.open()
+            return {"now_ns": t.now_ns}
+        if op == "close":
+            t.close()
+            return {}
+        if op == "power":
+            state = req.get("state")
+            if state not in ("on", "off", "cycle"):
+                raise FarmRefused(f"power {state!r}: use on, off or cycle")
+            if state in ("off", "cycle"):
                 t.close()
-                return {}
-            if op == "power":
-                state = req.get("state")
-                if state not in ("on", "off", "cycle"):
-                    raise FarmRefused(f"power {state!r}: use on, off or cycle")
-                if state in ("off", "cycle"):
-                    t.close()
-                if state in ("on", "cycle"):
-                    self.target = t = self.make() if state == "cycle" else t
-                    t.open()
-                self._note(f"power {state}")
-                return {"now_ns": t.now_ns if t.is_open else 0}
-            if op == "read_var":
-                return {"value": t.read_var(int(req["mc"]), str(req["name"]))}
-            if op == "write":
-                data = req.get("data")
-                if not isinstance(data, bytes):
-                    raise FarmRefused("write needs data (bytes)")
-                if not t.is_open:
-                    raise FarmRefused(f"rig {self.name} is off: open it before writing")
-                write = getattr(t, "write", None)
-                if callable(write):  # a port: the bytes go out now
-                    write(data)
-                    self._put("uart", t.now_ns, [(t.now_ns, "rx", -1, data)])
-                else:  # a simulator: at the start of the next step
-                    self._pending.wire.append(WireBytes(t.now_ns, data))
-                return {"now_ns": t.now_ns}
-            if op == "fault":
-                return self._fault(req)
-            if op == "run":
-                t.require(VIRTUAL_TIME)
-                ms = int(req.get("ms", 0))
-                if not 0 < ms <= 3_600_000:
-                    raise FarmRefused(f"run {ms} ms: give 1 to 3600000 ms of virtual time")
-                reply, out = self._step(t.now_ns + ms * NS_PER_MS, StepInputs())
-                self._publish(StepInputs(), out)
-                return {"now_ns": t.now_ns, "tx": [c.data for c in out.tx],
-                        "notes": [n.text for n in out.notes]}
+            if state in ("on", "cycle"):
+                self.target = t = self.make() if state == "cycle" else t
+                t.open()
+            self._note(f"power {state}")
+            return {"now_ns": t.now_ns if t.is_open else 0}
+        if op == "read_var":
+            return {"value": t.read_var(int(req["mc"]), str(req["name"]))}
+        if op == "write":
+            data = req.get("data")
+            if not isinstance(data, bytes):
+                raise FarmRefused("write needs data (bytes)")
+            if not t.is_open:
+                raise FarmRefused(f"rig {self.name} is off: open it before writing")
+            write = getattr(t, "write", None)
+            if callable(write):  # a port: the bytes go out now
+                write(data)
+                self._put("uart", t.now_ns, [(t.now_ns, "rx", -1, data)])
+            else:  # a simulator: at the start of the next step
+                self._pending.wire.append(WireBytes(t.now_ns, data))
+            return {"now_ns": t.now_ns}
+        if op == "fault":
+            return self._fault(req)
+        if op == "run":
+            t.require(VIRTUAL_TIME)
+            ms = int(req.get("ms", 0))
+            if not 0 < ms <= 3_600_000:
+                raise FarmRefused(f"run {ms} ms: give 1 to 3600000 ms of virtual time")
+            reply, out = self._step(t.now_ns + ms * NS_PER_MS, StepInputs())
+            self._publish(StepInputs(), out)
+            return {"now_ns": t.now_ns, "tx": [c.data for c in out.tx],
+                    "notes": [n.text for n in out.notes]}
         raise FarmRefused(f"control {op!r}: use {', '.join(keys.CONTROL_OPS)}")
 
     def _fault(self, req: dict[str, Any]) -> dict[str, Any]:
