@@ -6,6 +6,7 @@ from __future__ import annotations
 import json
 import subprocess
 import sys
+import threading
 import time
 from types import SimpleNamespace
 
@@ -185,3 +186,32 @@ def test_pytest_runs_unchanged_against_a_remote_rig(farm):
         cwd=ROOT, env=child_env(), capture_output=True, text=True, timeout=120)
     assert out.returncode == 0, out.stdout[-3000:] + out.stderr[-2000:]
     assert " passed" in out.stdout
+
+
+def test_farm_watch_prints_the_telemetry_and_reports_no_loss(farm, session):
+    watch = subprocess.Popen(hil("farm", "watch", "--seconds", "4", "--json", "--streams",
+                                 "uart", "--connect", farm.ep, "bench-1"),
+                             cwd=ROOT, env=child_env(), text=True, stdout=subprocess.PIPE,
+                             stderr=subprocess.PIPE)
+    lines: list[str] = []
+    reader = threading.Thread(target=lambda: lines.extend(watch.stdout), daemon=True)
+    reader.start()
+    t = ZenohTarget("bench-1", session=session)
+    t.open()
+    try:
+        deadline = time.monotonic() + 4
+        while not lines and time.monotonic() < deadline:  # until the watcher is subscribed
+            t.write(b"\x55")
+            t.step(t.now_ns + NS_PER_MS, StepInputs(), StepOutputs())
+            time.sleep(0.02)
+    finally:
+        t.close()
+    watch.wait(30)
+    reader.join(5)
+    err = watch.stderr.read()
+    assert watch.returncode == 0, err
+    first = json.loads(lines[0])
+    assert first["stream"] == "uart" and first["items"][0][1] == "rx"
+    summary = json.loads(err.strip().splitlines()[-1])
+    assert summary["streams"]["uart"]["lost"] == 0
+    assert summary["streams"]["uart"]["received"] == len(lines)

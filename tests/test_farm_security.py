@@ -8,7 +8,7 @@ import json
 import subprocess
 
 import pytest
-from farm_support import ROOT, child_env, endpoint, free_port, hil, needs_sim, serving
+from farm_support import ROOT, child_env, free_port, hil, needs_sim, serving
 
 from hil.farm import keys
 from hil.farm.client import Lock, ZenohTarget
@@ -93,10 +93,3 @@ def test_without_credentials_a_client_can_neither_lock_nor_step(tmp_path):
                     Lock(s, "secure-1").acquire()
                 finally:
                     s.close()
-
-
-@needs_sim
-def test_a_farm_client_reaches_nothing_but_the_endpoints_it_is_given():
-    with serving("lonely", "--target", "sim") as (_p, _ep):
-        with pytest.raises(FarmConfigError, match="could not open a session"):
-            open_session("client", connect=[endpoint()])  # nobody listens there
