@@ -116,7 +116,7 @@ def client(session: Any, rigs: list[str], stop: threading.Event, stats: dict[str
                     inner(until, i, o)
                     lat.append(time.perf_counter() - t)
 
-                target._step = timed  # type: ignore[method-assign]
+                target._step = timed  # type: ignore[method-assign,assignment]
                 rig.run_ms(50)
         except FarmError as e:
             with mu:

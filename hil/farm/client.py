@@ -116,7 +116,7 @@ def list_rigs(session: zenoh.Session, *, timeout_s: float = 2.0) -> list[dict[st
     infos: dict[str, dict[str, Any]] = {}
     for r in session.get(f"{keys.ROOT}/*/info", timeout=timeout_s,
                          target=zenoh.QueryTarget.ALL,
-                         consolidation=zenoh.QueryConsolidation(zenoh.ConsolidationMode.NONE)):
+                         consolidation=zenoh.ConsolidationMode.NONE):
         if r.ok is not None:
             d = wire.decode(r.ok.payload.to_bytes(), "info")
             if isinstance(d, dict) and d.get("name") in alive:

@@ -180,8 +180,9 @@ class SteppedSim(Target):
         # one chunk per byte, each at its own time (a fuzz oracle checks reply timing)
         outputs.tx.extend(TxChunk(b.done_ns, b.node, bytes((b.byte,))) for b in out.bytes
                           if 0 <= b.node < n)
-        for p in out.pins:
-            outputs.pins.append(PinLevel(p.t_ns, p.node, p.pin, 1 if p.state in (1, 3) else 0))
+        for rec in out.pins:
+            outputs.pins.append(PinLevel(rec.t_ns, rec.node, rec.pin,
+                                         1 if rec.state in (1, 3) else 0))
         for w in out.pwm:
             outputs.pwm.append(DutyChange(w.t_ns, w.node, w.duty))
         for note in out.notes:
