@@ -215,3 +215,12 @@ def test_farm_watch_prints_the_telemetry_and_reports_no_loss(farm, session):
     summary = json.loads(err.strip().splitlines()[-1])
     assert summary["streams"]["uart"]["lost"] == 0
     assert summary["streams"]["uart"]["received"] == len(lines)
+
+
+def test_hil_run_passes_unchanged_on_a_remote_rig(farm, tmp_path):
+    out = subprocess.run(hil("run", "load_step", "--target", f"zenoh://bench-1?connect={farm.ep}",
+                             "--out", str(tmp_path), "--no-plot", "--no-capture", "--json"),
+                         cwd=ROOT, env=child_env(), capture_output=True, text=True, timeout=120)
+    assert out.returncode == 0, out.stdout[-2000:] + out.stderr[-2000:]
+    record = json.loads(out.stdout)
+    assert record["passed"] and record["meta"]["target"].startswith("zenoh://bench-1")
