@@ -14,6 +14,7 @@ from types import SimpleNamespace
 import pytest
 from farm_support import ROOT, Proc, child_env, endpoint, hil, needs_sim
 
+from hil.cli import main as cli_main
 from hil.farm import fuzz as farm_fuzz
 from hil.fuzz import campaign
 from hil.fuzz.drivers import RigsExhausted
@@ -113,12 +114,10 @@ def test_run_shards_reruns_a_lost_shard_and_stops_when_every_rig_is_lost():
         farm_fuzz.run_shards(batches, ["a", "b"], always_lost, merged.append)
 
 
-def test_fuzz_farm_with_no_matching_rig_exits_2_naming_the_pattern(farm):
-    out = subprocess.run(hil("fuzz", "--farm", "nothing-*", "--connect", farm.ep, "--cases",
-                             "10", "--json"), cwd=ROOT, env=child_env(), capture_output=True,
-                         text=True, timeout=60)
-    assert out.returncode == 2
-    assert "--farm nothing-*: no free rig matches" in out.stderr
+def test_fuzz_farm_with_no_matching_rig_exits_2_naming_the_pattern(farm, capsys):
+    assert cli_main(["fuzz", "--farm", "nothing-*", "--connect", farm.ep, "--cases", "10",
+                     "--json"]) == 2
+    assert "--farm nothing-*: no free rig matches" in capsys.readouterr().err
 
 
 def test_fuzz_farm_from_the_command_line_prints_the_merged_result(farm, local):

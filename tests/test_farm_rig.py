@@ -13,6 +13,7 @@ from types import SimpleNamespace
 import pytest
 from farm_support import ROOT, child_env, hil, needs_sim, serving
 
+from hil.cli import main as cli_main
 from hil.farm import keys, wire
 from hil.farm.client import FarmError, Lock, Watch, ZenohTarget, list_rigs, parse_url, query
 from hil.farm.config import open_session
@@ -170,11 +171,9 @@ def test_a_rig_nobody_serves_is_named_in_the_error(farm, session):
     (["--name", "x", "--target", "sim", "--mcs", "7"], "1 to 4 motor controllers"),
     (["--name", "x", "--target", "nonsense"], "unknown target 'nonsense'"),
 ])
-def test_serve_refuses_bad_arguments(args, message):
-    out = subprocess.run(hil("farm", "serve", *args, "--listen", "tcp/127.0.0.1:1"), cwd=ROOT,
-                         env=child_env(), capture_output=True, text=True, timeout=30)
-    assert out.returncode == 2
-    assert message in out.stderr
+def test_serve_refuses_bad_arguments(args, message, capsys):
+    assert cli_main(["farm", "serve", *args, "--listen", "tcp/127.0.0.1:1"]) == 2
+    assert message in capsys.readouterr().err
 
 
 def test_pytest_runs_unchanged_against_a_remote_rig(farm):

@@ -5,11 +5,11 @@ tested on loopback)."""
 from __future__ import annotations
 
 import json
-import subprocess
 
 import pytest
-from farm_support import ROOT, child_env, free_port, hil, needs_sim, serving
+from farm_support import free_port, needs_sim, serving
 
+from hil.cli import main as cli_main
 from hil.farm import keys
 from hil.farm.client import Lock, ZenohTarget
 from hil.farm.config import (
@@ -48,13 +48,12 @@ def test_a_network_listener_without_authentication_is_refused():
         make_config("peer", connect=["127.0.0.1:7447"])
 
 
-def test_serve_on_the_network_without_auth_exits_2_saying_why():
-    out = subprocess.run(hil("farm", "serve", "--name", "open-rig", "--target", "sim",
-                             "--listen", f"tcp/0.0.0.0:{free_port()}"),
-                         cwd=ROOT, env=child_env(), capture_output=True, text=True, timeout=30)
-    assert out.returncode == 2
-    assert "without authentication is refused" in out.stderr
-    assert "--auth-dictionary" in out.stderr
+def test_serve_on_the_network_without_auth_exits_2_saying_why(capsys):
+    assert cli_main(["farm", "serve", "--name", "open-rig", "--target", "sim",
+                     "--listen", f"tcp/0.0.0.0:{free_port()}"]) == 2
+    err = capsys.readouterr().err
+    assert "without authentication is refused" in err
+    assert "--auth-dictionary" in err
 
 
 def test_the_acl_lets_only_the_lab_users_reach_the_farm():
