@@ -197,8 +197,10 @@ def main() -> int:
     ap.add_argument("--steps", type=int, default=2000, help="steps of the idle latency test")
     ap.add_argument("--fuzz-rigs", type=int, default=4,
                     help="pty-sim rigs of the fuzz scaling test (0: skip it)")
-    ap.add_argument("--fuzz-cases", type=int, default=40, help="fuzz cases per rig")
-    ap.add_argument("--fuzz-batch", type=int, default=20, help="cases per shard")
+    ap.add_argument("--fuzz-cases", type=int, default=600, help="fuzz cases per rig")
+    ap.add_argument("--fuzz-batch", type=int, default=600,
+                    help="cases per shard (each shard starts a fresh real-time simulator: "
+                    "small shards measure its start-up more than the farm)")
     ap.add_argument("--skip-load", action="store_true", help="only the fuzz scaling test")
     ap.add_argument("--json", action="store_true")
     ap.add_argument("--serve", type=int, default=0, help=argparse.SUPPRESS)
