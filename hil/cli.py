@@ -22,6 +22,7 @@ COMMAND_MODULES = (
     "hil.capture.cli",  # capture, tap, decode, stats, view, export
     "hil.robot.cli",  # umbmark
     "hil.bringup.cli",  # bringup run (and report, serve: hil/bringup/report_cli.py)
+    "hil.farm.cli",  # farm
 )
 
 
