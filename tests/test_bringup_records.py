@@ -66,18 +66,23 @@ def test_an_exception_in_a_phase_is_the_error_message(tmp_path):
     assert run["slot"] == 0 and run["target"] == "sim:0"
 
 
-def test_an_interrupted_write_keeps_the_old_file_and_no_temp(tmp_path, monkeypatch):
+@pytest.mark.parametrize("step", ["fsync", "replace"])
+def test_an_interrupted_write_keeps_the_old_file_and_no_temp(tmp_path, monkeypatch, step):
+    # the one atomic writer of hil/bringup: records, reports and summaries all go through it
     target = tmp_path / "rec.json"
     records.atomic_write(target, b"old")
 
-    def boom(src, dst):
+    def boom(*_args):
         raise OSError(28, "No space left on device")
 
-    monkeypatch.setattr(os, "replace", boom)
+    monkeypatch.setattr(os, step, boom)  # a full disk at the flush, or at the rename
     with pytest.raises(OSError, match="No space"):
         records.atomic_write(target, b"new")
     assert target.read_bytes() == b"old"
     assert [p.name for p in tmp_path.iterdir()] == ["rec.json"]
+    monkeypatch.undo()
+    records.atomic_write(target, b"new")
+    assert target.read_bytes() == b"new"
 
 
 def test_batch_summary_counts_boards_yield_and_first_pass(tmp_path):

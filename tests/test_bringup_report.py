@@ -69,6 +69,9 @@ def test_cp_and_cpk_against_the_limits(station):
     assert rise["cpk"] == pytest.approx((120.0 - statistics.mean(rvals))
                                         / (3 * statistics.stdev(rvals)))
     assert capability([1.0], 0.0, 2.0)["cpk"] is None  # one value: no spread, no index
+    # equal values whose float mean rounds (16.8 / 3): no spread, not a Cpk of 1e15
+    same = capability([5.6, 5.6, 5.6], 0.0, 10.0)
+    assert (same["std"], same["cp"], same["cpk"]) == (0.0, None, None)
 
 
 def test_the_command_prints_text_json_and_draws_a_histogram_per_measurement(

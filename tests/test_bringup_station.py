@@ -1,5 +1,6 @@
 """The station: slots in parallel where one hangs and one loses its target, the FIFO lock on
-the shared instruments, records written atomically, the same board measured the same."""
+the shared instruments, every slot's record, report and database row (slots as threads and
+as processes), the batch summary, the same board measured the same."""
 
 import json
 import os
@@ -8,17 +9,12 @@ import threading
 import time
 
 import pytest
+from sqlalchemy import func, select
 
+from hil.bringup import db as station_db
 from hil.bringup import procedure
 from hil.bringup.plugs import FifoLock, InstrumentBusy
-from hil.bringup.station import (
-    AtomicJsonRecord,
-    Station,
-    open_slots,
-    quiet_openhtf,
-    record_callbacks,
-    write_atomic,
-)
+from hil.bringup.station import Station, default_batch, open_slots, quiet_openhtf
 
 HUNG_AT = procedure.CHECK_BY_ID["heartbeat_watchdog"].title
 
@@ -30,7 +26,7 @@ def spoiled_run(tmp_path_factory):
     quiet_openhtf()
     out = tmp_path_factory.mktemp("spoiled")
     station = Station(open_slots(3), ["SN-A001", "SN-A002", "SN-A003"], out_dir=out,
-                      phase_timeout_s=4.0)
+                      batch="S1", phase_timeout_s=4.0)
     procs = {}
 
     def spoil(view):
@@ -64,21 +60,86 @@ def test_a_slot_whose_target_is_killed_errors_with_the_reason(spoiled_run):
     assert view.state == "error" and "killed" in view.message
 
 
-def test_every_slot_keeps_a_whole_record_and_the_lock_is_free(spoiled_run):
+def _stored(out, batch):
+    """{serial: (outcome, phases, measurements)} of the batch's runs in out's SQLite file."""
+    db = station_db.StationDB(station_db.default_url(out))
+    try:
+        with db.engine.connect() as conn:
+            rows = conn.execute(
+                select(station_db.runs.c.dut_serial, station_db.runs.c.outcome,
+                       station_db.runs.c.record_path, station_db.runs.c.id)
+                .join(station_db.batches)
+                .where(station_db.batches.c.name == batch)).all()
+            got = {}
+            for serial, outcome, path, run_id in rows:
+                n_ph, n_m = (conn.execute(select(func.count()).select_from(t)
+                                          .where(t.c.run_id == run_id)).scalar_one()
+                             for t in (station_db.phases, station_db.measurements))
+                got[serial] = (outcome, n_ph, n_m, path)
+            return got
+    finally:
+        db.close()
+
+
+def test_every_slot_keeps_a_whole_record_a_report_and_its_row(spoiled_run):
     station, results, out = spoiled_run
-    recs = {json.loads(p.read_text())["dut_id"]: json.loads(p.read_text())
-            for p in out.glob("*.json")}
+    folder = out / "S1"
+    jsons = [p for p in folder.glob("*.json") if p.name != "batch_summary.json"]
+    recs = {json.loads(p.read_text())["dut_id"]: json.loads(p.read_text()) for p in jsons}
     assert sorted(recs) == ["SN-A001", "SN-A002", "SN-A003"]
     assert recs["SN-A001"]["outcome"] == "PASS"
     assert recs["SN-A002"]["outcome"] in ("TIMEOUT", "ERROR")
     assert recs["SN-A003"]["outcome"] == "ERROR"
-    assert not list(out.glob("*.partial"))
+    for p in jsons:  # <serial>_<start ms>.json beside its report
+        assert p.stem == f"{recs[p.name.split('_')[0]]['dut_id']}_" \
+            f"{recs[p.name.split('_')[0]]['start_time_millis']}"
+        assert "<h1>Board " in p.with_suffix(".html").read_text()
+    assert not [p for p in folder.iterdir() if p.name.startswith(".")]  # no temporary file
     assert station.lock.owner is None
+    stored = _stored(out, "S1")
+    assert {sn: v[0] for sn, v in stored.items()} == {
+        sn: r["outcome"] for sn, r in recs.items()}
+    for sn, rec in recs.items():  # every phase and measurement the record has
+        assert stored[sn][1:3] == (len(rec["phases"]), sum(len(p["measurements"])
+                                                           for p in rec["phases"])), sn
+    assert stored["SN-A003"][1] < stored["SN-A001"][1]  # stopped in the heartbeat phase
+    assert not station_db.spool_path(out).exists()
+
+
+def test_the_batch_summary_is_written_when_slots_hung_or_died(spoiled_run):
+    station, _results, out = spoiled_run
+    assert station.summary == (out / "S1" / "batch_summary.json",
+                               out / "S1" / "batch_summary.html")
+    summary = json.loads(station.summary[0].read_text())
+    assert (summary["boards"], summary["passed"], summary["failed"]) == (3, 1, 2)
+    assert [b["outcome"] for b in summary["board_list"]][0] == "PASS"
+    assert "SN-A003" in station.summary[1].read_text()
+
+
+def test_a_corrupt_record_in_the_batch_folder_leaves_the_summary_out_not_the_run(tmp_path,
+                                                                                capsys):
+    folder = tmp_path / "C1"
+    folder.mkdir()
+    (folder / "SN-OLD_1.json").write_text('{"dut_id": "SN-OLD", "outc')  # cut short
+    station = Station(open_slots(1), ["SN-C001"], out_dir=tmp_path, batch="C1")
+    station.phases = station.phases[:1]  # the summary is the point here, not the procedure
+    (result,) = station.run()
+    assert result.passed
+    assert station.summary is None
+    assert len(list(folder.glob("SN-C001_*.json"))) == 1  # the run's record is there
+    assert set(_stored(tmp_path, "C1")) == {"SN-C001"}
+    assert "SN-OLD_1.json: not a readable JSON record" in capsys.readouterr().err
+    assert "SN-OLD_1.json" in (station.summary_error or "")
+
+
+def test_a_station_without_a_batch_files_its_records_under_the_date():
+    assert Station(open_slots(1), ["SN-X001"]).batch == default_batch()
+    assert default_batch() == time.strftime("%Y-%m-%d", time.gmtime())
 
 
 def test_the_same_good_board_measures_the_same_twice(tmp_path):
     quiet_openhtf()
-    station = Station(open_slots(2), ["SN-B001", "SN-B002"], out_dir=tmp_path)
+    station = Station(open_slots(2), ["SN-B001", "SN-B002"], out_dir=tmp_path, batch="B")
     a, b = station.run()
     assert a.passed and b.passed
 
@@ -130,74 +191,47 @@ def test_a_busy_lock_times_out_naming_its_holder_and_a_stale_token_releases_noth
     assert lock.release(t2) is True and lock.owner is None
 
 
-# ------------------------------------------------------------------ records
-
-
-def test_a_record_whose_write_fails_leaves_no_file_and_the_old_one_whole(tmp_path,
-                                                                         monkeypatch):
-    import errno
-
-    from openhtf.core.test_record import TestRecord
-
-    rec = TestRecord(dut_id="SN-C001", station_id="s", start_time_millis=1,
-                     metadata={"batch": "B"})
-    writer = AtomicJsonRecord(tmp_path)
-    writer(rec)
-    (f,) = tmp_path.iterdir()
-    assert f.name == "SN-C001.1.json"
-    before = f.read_bytes()
-    rec.metadata["batch"] = "changed"
-
-    def disk_full(fd):
-        raise OSError(errno.ENOSPC, "No space left on device")
-
-    monkeypatch.setattr(os, "fsync", disk_full)
-    with pytest.raises(OSError, match="No space"):
-        writer(rec)
-    assert [p.name for p in tmp_path.iterdir()] == ["SN-C001.1.json"]  # no .partial left
-    assert f.read_bytes() == before
-    monkeypatch.undo()
-    write_atomic(f, b"{}")
-    assert f.read_bytes() == b"{}"
-
-
-def test_records_go_to_openhtfs_json_until_the_records_module_is_there(tmp_path):
-    import importlib.util
-
-    cbs = record_callbacks(tmp_path, batch="B", station="S", db_url=None)
-    if importlib.util.find_spec("hil.bringup.records") is None:
-        assert len(cbs) == 1 and isinstance(cbs[0], AtomicJsonRecord)
-    else:
-        assert cbs  # the records module's callbacks
-
-
-def test_slots_in_processes_share_the_lock_and_report_to_the_station(tmp_path):
+def test_slots_in_processes_share_the_lock_report_to_the_station_and_all_land_in_the_db(
+        tmp_path):
     quiet_openhtf()
-    station = Station(open_slots(3, faults={1: "wrong_firmware", 2: "current_gain_low"}),
-                      ["SN-D001", "SN-D002", "SN-D003"], out_dir=tmp_path,
-                      workers="processes")
-    good, old, low = station.run()
-    assert good.passed and good.record.dut_id == "SN-D001"
+    station = Station(open_slots(4, faults={1: "wrong_firmware", 2: "current_gain_low"}),
+                      ["SN-D001", "SN-D002", "SN-D003", "SN-D004"], out_dir=tmp_path,
+                      batch="P4", workers="processes")
+    good, old, low, good2 = station.run()
+    assert good.passed and good2.passed and good.record.dut_id == "SN-D001"
     assert (old.outcome, old.failed_phase) == ("FAIL", "Firmware version")
     assert low.failed_phase == "Current-sense gain under load"
     assert "current_gain = 0.79" in low.message
     views = station.status.snapshot()
-    assert [v.state for v in views] == ["pass", "fail", "fail"]
+    assert [v.state for v in views] == ["pass", "fail", "fail", "pass"]
     assert views[2].phase == "Current-sense gain under load"
     assert any(m.name == "current_gain" and m.outcome == "FAIL" for m in views[2].measurements)
-    # The lock lives in this process: power-up for all three, then the gain phase of the
-    # good board and the low-gain one, then the good board's overload.
-    assert sorted(station.lock.grants[:3]) == [f"slot {i} (SN-D00{i + 1})" for i in range(3)]
-    assert sorted(station.lock.grants[3:5]) == ["slot 0 (SN-D001)", "slot 2 (SN-D003)"]
-    assert station.lock.grants[5:] == ["slot 0 (SN-D001)"] and station.lock.owner is None
-    assert sorted(p.name.split(".")[0] for p in tmp_path.glob("*.json")) == [
-        "SN-D001", "SN-D002", "SN-D003"]
+    # The lock lives in this process: power-up for all four first; then the gain phase of
+    # every board that got there and the overload of the two good ones.
+    assert sorted(station.lock.grants[:4]) == [f"slot {i} (SN-D00{i + 1})" for i in range(4)]
+    assert sorted(station.lock.grants) == sorted(
+        ["slot 0 (SN-D001)"] * 3 + ["slot 1 (SN-D002)"] + ["slot 2 (SN-D003)"] * 2
+        + ["slot 3 (SN-D004)"] * 3)
+    assert station.lock.owner is None
+    # Four processes wrote the one SQLite file at once (WAL, the busy wait, the writers'
+    # lock): every run is in, none was spooled, and every record and report is there.
+    stored = _stored(tmp_path, "P4")
+    assert {sn: v[0] for sn, v in stored.items()} == {
+        "SN-D001": "PASS", "SN-D002": "FAIL", "SN-D003": "FAIL", "SN-D004": "PASS"}
+    for r in (good, old, low, good2):
+        assert stored[r.serial][1] == len(r.record.phases)
+    assert stored["SN-D002"][1] < stored["SN-D001"][1]
+    assert not station_db.spool_path(tmp_path).exists()
+    for _sn, (_o, _p, _m, path) in stored.items():
+        assert os.path.exists(path) and os.path.exists(path[:-5] + ".html")
+    summary = json.loads((tmp_path / "P4" / "batch_summary.json").read_text())
+    assert (summary["boards"], summary["passed"]) == (4, 2)
 
 
 def test_a_slot_process_that_dies_ends_its_slot_only(tmp_path):
     quiet_openhtf()
     station = Station(open_slots(2), ["SN-E001", "SN-E002"], out_dir=tmp_path,
-                      workers="processes")
+                      batch="E", workers="processes")
     blink = procedure.CHECK_BY_ID["led1_blink"].title
     killed = []
 
@@ -212,4 +246,7 @@ def test_a_slot_process_that_dies_ends_its_slot_only(tmp_path):
     assert dead.outcome == "ERROR" and "process died" in dead.message
     assert station.status.snapshot()[1].state == "error"
     assert station.lock.owner is None
-    assert [p.name.split(".")[0] for p in tmp_path.glob("*.json")] == ["SN-E001"]
+    assert [p.name.split("_")[0] for p in (tmp_path / "E").glob("SN-*.json")] == ["SN-E001"]
+    assert set(_stored(tmp_path, "E")) == {"SN-E001"}
+    summary = json.loads((tmp_path / "E" / "batch_summary.json").read_text())
+    assert summary["boards"] == 1  # the summary of the records there are

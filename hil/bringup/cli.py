@@ -4,21 +4,25 @@ Everything the run needs is checked before any board is powered: the slots and t
 targets, the faults (simulator only), the serial numbers (one per slot: --serial, or scanned,
 one line per slot on stdin), the limits files and the output folder. A bad one is one line on
 stderr naming it and how to fix it, and exit status 2. Then every slot runs its own OpenHTF
-test; the exit status is 0 when every board passed, 1 when one did not.
+test; the exit status is 0 when every board passed, 1 when one did not (the station database
+being out of reach does not change it: the runs are spooled for `hil bringup db sync`).
+`--page PORT` serves the operator's page (hil/bringup/web.py) while the slots run.
 
-`hil bringup report` (and `serve`) come from hil/bringup/report_cli.py when it is there.
+`hil bringup report` and `hil bringup db sync` are hil/bringup/report_cli.py's.
 """
 
 from __future__ import annotations
 
 import argparse
-import importlib
 import os
 import sys
+import time
 from pathlib import Path
 from typing import TextIO
 
 from hil import fixtures, schemas
+from hil.bringup import db as station_db
+from hil.bringup import records, report_cli, web
 from hil.bringup.faults import FAULTS, check_fault
 from hil.bringup.plugs import SlotConfig, scan_serials
 from hil.bringup.station import (
@@ -27,9 +31,10 @@ from hil.bringup.station import (
     SerialError,
     Station,
     check_serials,
+    default_batch,
     quiet_openhtf,
 )
-from hil.cli_types import positive_int
+from hil.cli_types import non_negative_int, positive_int
 from hil.targets import check_target
 
 MAX_SLOTS = 64
@@ -40,7 +45,7 @@ class InputError(ValueError):
 
 
 def add_parser(subparsers: argparse._SubParsersAction) -> None:
-    """Register `bringup` (with `run`, and `report` when hil.bringup.report_cli exists)."""
+    """Register `bringup` with `run`, `report` and `db sync`."""
     p = subparsers.add_parser(
         "bringup", help="factory bring-up of dsPID boards: an OpenHTF test station",
         description="Factory bring-up of dsPID motor-controller boards on an OpenHTF test "
@@ -48,9 +53,10 @@ def add_parser(subparsers: argparse._SubParsersAction) -> None:
     sub = p.add_subparsers(dest="bringup_command", required=True, metavar="SUBCOMMAND")
     run = sub.add_parser(
         "run", help="test N boards at once, one OpenHTF test per slot",
-        description="Run the bring-up procedure on every slot at once; one OpenHTF record "
-                    "per board in --out. Exit 0: every board passed; 1: some did not; "
-                    "2: bad input (nothing was run).")
+        description="Run the bring-up procedure on every slot at once; per board an OpenHTF "
+                    "JSON record and an HTML report in --out/<batch>/, the run in the station "
+                    "database, the batch summary at the end. Exit 0: every board passed; 1: "
+                    "some did not; 2: bad input (nothing was run).")
     run.add_argument("--slots", type=positive_int, default=None,
                      help="number of slots (default: the serial numbers given, or the "
                           "station file's slots, or 1)")
@@ -67,12 +73,22 @@ def add_parser(subparsers: argparse._SubParsersAction) -> None:
     run.add_argument("--fault", action="append", default=[], metavar="SLOT:NAME",
                      help="sim: make slot SLOT's board faulty; NAME is one of "
                           + ", ".join(FAULTS))
-    run.add_argument("--batch", default=None, help="the production batch (record metadata)")
+    run.add_argument("--batch", default=None,
+                     help="the production batch: record metadata and the records' folder "
+                          "--out/BATCH/ (letters, digits, '.', '-', '_'; default the station "
+                          "file's, else today's date, UTC)")
     run.add_argument("--station", default=None, help="the station's name (record metadata)")
     run.add_argument("--out", type=Path, default=None,
                      help=f"the records' folder (default {DEFAULT_OUT}/)")
-    run.add_argument("--db-url", default=None,
-                     help="the station database for hil.bringup.records (when installed)")
+    run.add_argument("--db", default=None, metavar="URL",
+                     help="the station database, e.g. postgresql+psycopg://user@host/bringup "
+                          f"(default: SQLite, --out/{station_db.SQLITE_NAME})")
+    run.add_argument("--page", type=non_negative_int, default=None, metavar="PORT",
+                     help="serve the operator's page on http://127.0.0.1:PORT/ while the "
+                          "slots run (0: a free port; the URL is printed)")
+    run.add_argument("--page-hold", type=float, default=0.0, metavar="S",
+                     help="keep the page up S seconds after the run, for the operator "
+                          "(Ctrl-C ends it sooner; default 0)")
     run.add_argument("--limits", default="bringup",
                      help="the procedure's limits (fixtures/limits/NAME.toml or a path; "
                           "default bringup)")
@@ -91,13 +107,7 @@ def add_parser(subparsers: argparse._SubParsersAction) -> None:
                           "forked process of its own (simulated slots are CPU-bound: "
                           "processes use every core)")
     run.set_defaults(func=_run)
-    try:
-        report_cli = importlib.import_module("hil.bringup.report_cli")
-    except ModuleNotFoundError as e:
-        if e.name != "hil.bringup.report_cli":
-            raise
-    else:
-        report_cli.add_report_parser(sub)
+    report_cli.add_report_parser(sub)
 
 
 def _out_problem(out: Path) -> str | None:
@@ -168,6 +178,15 @@ def plan(args: argparse.Namespace, stdin: TextIO) -> Station:
         if slot_specs[slot].target != "sim":
             raise InputError(f"--fault {slot}:{name}: slot {slot} is {slot_specs[slot].target}, "
                              "a real board; faults are for simulated slots")
+    batch = batch if batch else default_batch()
+    try:
+        records.check_batch_name(batch)
+    except ValueError as e:
+        raise InputError(f"--batch: {e}") from None
+    if args.db is not None:
+        _check_db_url(args.db)
+    if args.page_hold < 0:
+        raise InputError(f"--page-hold {args.page_hold:g}: give seconds >= 0")
     limits = procedure.load_limits(args.limits)
     out = args.out or DEFAULT_OUT
     problem = _out_problem(out)
@@ -192,10 +211,35 @@ def plan(args: argparse.Namespace, stdin: TextIO) -> Station:
         raise InputError(f"--phase-timeout {args.phase_timeout:g}: give seconds > 0")
     slots = [SlotConfig(i, spec.target, faults.get(i), baud=spec.baud, seed=1 + i,
                         pace=args.pace) for i, spec in enumerate(slot_specs)]
-    return Station(slots, serials, station=station_name or "station", batch=batch or "",
-                   out_dir=out, db_url=args.db_url, limits=limits,
+    return Station(slots, serials, station=station_name or "station", batch=batch,
+                   out_dir=out, db_url=args.db, limits=limits,
                    phase_timeout_s=args.phase_timeout, console=sys.stdout,
                    workers=args.workers)
+
+
+def _check_db_url(url: str) -> None:
+    """A --db that is not a database URL SQLAlchemy knows is bad input; whether the database
+    answers is found out when the first run is stored (then the run is spooled)."""
+    from sqlalchemy.engine import make_url
+    from sqlalchemy.exc import ArgumentError, NoSuchModuleError
+
+    try:
+        make_url(url).get_dialect()
+    except (ArgumentError, NoSuchModuleError, ImportError) as e:
+        raise InputError(f"--db {url!r}: not a database URL ({e}); give "
+                         "sqlite:///path/bringup.sqlite or "
+                         "postgresql+psycopg://user@host/dbname") from None
+
+
+def _hold_page(page: web.PageServer, seconds: float) -> None:
+    if seconds <= 0:
+        return
+    print(f"operator's page: kept up {seconds:g} s more ({page.url}; Ctrl-C ends it)",
+          flush=True)
+    try:
+        time.sleep(seconds)
+    except KeyboardInterrupt:
+        pass
 
 
 def _run(args: argparse.Namespace, stdin: TextIO | None = None) -> int:
@@ -204,8 +248,44 @@ def _run(args: argparse.Namespace, stdin: TextIO | None = None) -> int:
     except (InputError, SerialError, fixtures.FixtureError, ValueError) as e:
         print(f"hil bringup run: {e}", file=sys.stderr)
         return 2
+    page = None
+    if args.page is not None:
+        assert station.status is not None
+        try:
+            page = web.serve(station.status, args.page)
+        except OSError as e:
+            print(f"hil bringup run: {e.strerror or e}", file=sys.stderr)
+            return 2
+        print(f"operator's page: {page.url}", flush=True)
     quiet_openhtf()
-    results = station.run()
-    passed = sum(r.passed for r in results)
-    print(f"{passed} of {len(results)} board(s) passed; records in {station.out_dir}/")
+    try:
+        results = station.run()
+        passed = sum(r.passed for r in results)
+        _print_where(station)
+        print(f"{passed} of {len(results)} board(s) passed; records in "
+              f"{station.out_dir / station.batch}/", flush=True)
+        if page is not None:
+            _hold_page(page, args.page_hold)
+    finally:
+        if page is not None:
+            page.close()
     return 0 if passed == len(results) else 1
+
+
+def _print_where(station: Station) -> None:
+    """Where the run's summary and database are, and the runs still to store."""
+    if station.summary is not None:
+        print(f"batch summary: {station.summary[1]} (and {station.summary[0].name})")
+    url = station.db_url or station_db.default_url(station.out_dir)
+    print(f"station database: {station_db.describe_url(url)}")
+    try:
+        waiting = len(station_db.read_spool(station.out_dir))
+    except station_db.SpoolError as e:
+        print(f"hil bringup run: {e}", file=sys.stderr)
+        return
+    if waiting:
+        print(f"{waiting} run(s) not in the database yet, kept in "
+              f"{station_db.spool_path(station.out_dir)}: run `hil bringup db sync --out "
+              f"{station.out_dir}"
+              + (f" --db {station_db.describe_url(station.db_url)}" if station.db_url else "")
+              + "` once it is back", flush=True)

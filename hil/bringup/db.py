@@ -12,10 +12,13 @@ start time), so replaying one that did get in is harmless.
 
 from __future__ import annotations
 
+import fcntl
 import json
 import os
+import threading
 import time
-from collections.abc import Callable, Mapping
+from collections.abc import Callable, Iterator, Mapping
+from contextlib import contextmanager
 from datetime import UTC, datetime
 from pathlib import Path
 from typing import Any
@@ -44,6 +47,8 @@ from sqlalchemy.exc import ArgumentError, IntegrityError, OperationalError
 SQLITE_NAME = "bringup.sqlite"
 #: the spool file's name in the records folder
 SPOOL_NAME = "bringup-spool.jsonl"
+#: the lock file that orders the writers of one records folder's spool and database
+LOCK_NAME = ".bringup-db.lock"
 
 #: bounded tries of one write, the first wait between them (doubling), SQLite's busy wait
 RETRIES = 3
@@ -278,6 +283,30 @@ def _sqlite_pragmas(dbapi_conn: Any, _record: Any) -> None:
 def spool_path(out_dir: Path) -> Path:
     """The spool file of a records folder."""
     return Path(out_dir) / SPOOL_NAME
+
+
+_thread_locks: dict[Path, threading.Lock] = {}
+_thread_locks_guard = threading.Lock()
+
+
+@contextmanager
+def writer_lock(out_dir: Path) -> Iterator[None]:
+    """Held while one writer replays the spool, stores a run or spools it: the slots'
+    threads of one process (a lock per folder) and the slots' processes of
+    `--workers processes` or a `hil bringup db sync` beside a station (an exclusive
+    `flock` on `out_dir/.bringup-db.lock`). Without it a replay that rewrites the spool
+    could drop a line another process appended meanwhile."""
+    folder = Path(out_dir).resolve()
+    folder.mkdir(parents=True, exist_ok=True)
+    with _thread_locks_guard:
+        tlock = _thread_locks.setdefault(folder, threading.Lock())
+    with tlock:
+        fd = os.open(folder / LOCK_NAME, os.O_RDWR | os.O_CREAT, 0o644)
+        try:
+            fcntl.flock(fd, fcntl.LOCK_EX)
+            yield
+        finally:
+            os.close(fd)  # closing the descriptor drops the flock
 
 
 def spool_run(out_dir: Path, run: Mapping[str, Any]) -> Path:

@@ -31,7 +31,6 @@ import os
 import re
 import sys
 import tempfile
-import threading
 import time
 from collections.abc import Callable, Mapping
 from pathlib import Path
@@ -53,17 +52,8 @@ SUMMARY_HTML = "batch_summary.html"
 
 RecordCallback = Callable[[TestRecord], None]
 
-_locks: dict[Path, threading.Lock] = {}
-_locks_guard = threading.Lock()
-
-
 class RecordError(RuntimeError):
     """A record file that cannot be read (corrupt, not an OpenHTF record); names the file."""
-
-
-def _folder_lock(folder: Path) -> threading.Lock:
-    with _locks_guard:
-        return _locks.setdefault(folder.resolve(), threading.Lock())
 
 
 def safe_name(text: str) -> str:
@@ -129,7 +119,8 @@ def margin(value: Any, low: float | None, high: float | None) -> float | None:
     return float(min(sides))
 
 
-def _phase_message(phase: PhaseRecord, measured: list[dict[str, Any]]) -> str:
+def _phase_message(phase: PhaseRecord, measured: list[dict[str, Any]],
+                   diagnoses: list[Any]) -> str:
     result = getattr(phase.result, "phase_result", None)
     exc_val = getattr(result, "exc_val", None)
     parts: list[str] = []
@@ -142,10 +133,12 @@ def _phase_message(phase: PhaseRecord, measured: list[dict[str, Any]]) -> str:
         elif m["outcome"] == "UNSET" and phase.outcome is not None \
                 and _outcome(phase.outcome) != "PASS":
             parts.append(f"{m['name']} not measured")
-    for diag in list(phase.failure_diagnosis_results) + list(phase.diagnosis_results):
-        desc = getattr(diag, "description", "") or ""
-        if desc:
-            parts.append(str(desc))
+    # the phase keeps its diagnoses' results; their descriptions are the test record's
+    results = list(phase.failure_diagnosis_results) + list(phase.diagnosis_results)
+    for diag in diagnoses:
+        desc = str(getattr(diag, "description", "") or "")
+        if getattr(diag, "result", None) in results and desc and desc not in parts:
+            parts.append(desc)
     return "; ".join(parts)
 
 
@@ -168,7 +161,7 @@ def run_from_record(record: TestRecord, *, batch: str, station: str,
         start, end = phase.start_time_millis, phase.end_time_millis
         phases.append({
             "name": phase.name, "outcome": _outcome(phase.outcome),
-            "message": _phase_message(phase, measured),
+            "message": _phase_message(phase, measured, list(record.diagnoses)),
             "duration_s": (end - start) / 1000.0 if start and end else None,
             "measurements": measured,
         })
@@ -332,7 +325,7 @@ def output_callbacks(out_dir: Path, *, batch: str, station: str,
     def store(record: TestRecord) -> None:
         json_path, _ = paths(record)
         run = run_from_record(record, batch=batch, station=station, record_path=json_path)
-        with _folder_lock(out_dir):
+        with station_db.writer_lock(out_dir):
             store_or_spool(out_dir, url, run, holder)
 
     return [write_files, store]

@@ -34,6 +34,8 @@ def capability(values: list[float], low: float | None, high: float | None) -> di
     mean = sum(values) / n if n else None
     sigma = (math.sqrt(sum((v - mean) ** 2 for v in values) / (n - 1))
              if n >= 2 and mean is not None else None)
+    if sigma is not None and max(values) == min(values):
+        sigma = 0.0  # equal values: no spread (not the rounding of their float mean)
     cp = cpk = None
     if sigma and mean is not None:
         if low is not None and high is not None:

@@ -94,7 +94,8 @@ def cmd_db_sync(args: argparse.Namespace) -> int:
     try:
         db = station_db.StationDB(_url(args, must_exist=False))
         try:
-            stored, dup = station_db.sync_spool(db, Path(args.out))
+            with station_db.writer_lock(Path(args.out)):  # not beside a station's writer
+                stored, dup = station_db.sync_spool(db, Path(args.out))
         finally:
             db.close()
     except station_db.SpoolError as exc:

@@ -6,17 +6,17 @@ and load are handed out first come, first served (plugs.FifoLock). A slot that f
 (its target died) or hangs (a phase over its timeout: OpenHTF abandons it and the plugs'
 tearDown closes the target, which kills a hung simulator) ends on its own; the others go on.
 Every slot's progress goes to a StationStatus (hil/bringup/status.py), every test record to
-the output callbacks of `record_callbacks`: hil.bringup.records' when that module is there,
-otherwise OpenHTF's JSON record per board, written atomically (a temporary file renamed).
+hil.bringup.records' output callbacks (OpenHTF's JSON record and an HTML report per board in
+`out_dir/<batch>/`, the run in the station database); when the slots are done the station
+writes the batch summary (records.write_batch_summary).
 """
 
 from __future__ import annotations
 
-import importlib
 import logging
 import os
 import re
-import tempfile
+import sys
 import threading
 import time
 from collections.abc import Callable, Sequence
@@ -26,9 +26,8 @@ from typing import TextIO
 
 import openhtf as htf
 from openhtf.core.test_record import PhaseOutcome, TestRecord
-from openhtf.output.callbacks import json_factory
 
-from hil.bringup import procedure
+from hil.bringup import procedure, records
 from hil.bringup.plugs import (
     FifoLock,
     InstrumentsPlug,
@@ -74,62 +73,9 @@ def check_serials(serials: Sequence[str], slots: int, *, pattern: str = SERIAL_P
     return got
 
 
-def _safe(name: str) -> str:
-    return re.sub(r"[^A-Za-z0-9._-]", "_", name) or "_"
-
-
-class AtomicJsonRecord(json_factory.OutputToJSON):
-    """OpenHTF's JSON test record, one file per board in `out_dir`:
-    <dut_id>.<start ms>.json, written to a temporary file in the same folder and renamed
-    only once complete, so a reader never sees half a record and a failure leaves none."""
-
-    def __init__(self, out_dir: Path) -> None:
-        super().__init__(str(out_dir / "unused"), inline_attachments=True, indent=1)
-        self.out_dir = Path(out_dir)
-        self.written: list[Path] = []
-
-    def path_for(self, rec: TestRecord) -> Path:
-        return self.out_dir / f"{_safe(str(rec.dut_id))}.{rec.start_time_millis}.json"
-
-    def __call__(self, rec: TestRecord) -> None:  # type: ignore[override]
-        text = "".join(self.serialize_test_record(rec))
-        path = self.path_for(rec)
-        write_atomic(path, text.encode("utf-8"))
-        self.written.append(path)
-
-
-def write_atomic(path: Path, data: bytes) -> None:
-    """`data` into `path` via a temporary file in its folder, fsynced, then renamed."""
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".partial", dir=path.parent)
-    try:
-        with os.fdopen(fd, "wb") as f:
-            f.write(data)
-            f.flush()
-            os.fsync(f.fileno())
-        os.replace(tmp, path)
-    except BaseException:
-        try:
-            os.unlink(tmp)
-        except FileNotFoundError:
-            pass
-        raise
-
-
-def record_callbacks(out_dir: Path, *, batch: str, station: str,
-                     db_url: str | None) -> list[RecordCallback]:
-    """The output callbacks of every slot's test: hil.bringup.records.output_callbacks when
-    that module exists, else OpenHTF's JSON record per board (AtomicJsonRecord)."""
-    try:
-        records = importlib.import_module("hil.bringup.records")
-    except ModuleNotFoundError as e:
-        if e.name != "hil.bringup.records":
-            raise
-        records = None
-    if records is not None and hasattr(records, "output_callbacks"):
-        return list(records.output_callbacks(out_dir, batch=batch, station=station,
-                                             db_url=db_url))
-    return [AtomicJsonRecord(out_dir)]
+def default_batch() -> str:
+    """The batch of a run that names none: the day it ran, UTC (`2026-12-22`)."""
+    return time.strftime("%Y-%m-%d", time.gmtime())
 
 
 @dataclass
@@ -199,7 +145,7 @@ class Station:
     slots: Sequence[SlotConfig]
     serials: Sequence[str]
     station: str = "station"
-    batch: str = ""
+    batch: str = field(default_factory=default_batch)
     out_dir: Path = DEFAULT_OUT
     db_url: str | None = None
     limits: dict[str, Limit] | None = None
@@ -221,8 +167,14 @@ class Station:
             self.limits = procedure.load_limits()
         self.phases = procedure.build_phases(self.limits, timeout_s=self.phase_timeout_s)
         if self.callbacks is None:
-            self.callbacks = record_callbacks(self.out_dir, batch=self.batch,
-                                              station=self.station, db_url=self.db_url)
+            # ValueError for a batch name that cannot name a folder; the database is opened
+            # by the first record stored (in the slot's process with workers="processes")
+            self.callbacks = records.output_callbacks(self.out_dir, batch=self.batch,
+                                                      station=self.station,
+                                                      db_url=self.db_url)
+        #: the batch summary's JSON and HTML once run() wrote them (None: it could not)
+        self.summary: tuple[Path, Path] | None = None
+        self.summary_error: str | None = None
         self.contexts: list[SlotContext] = []
         self.processes: list = []  # the slots' processes (workers="processes")
         if self.workers not in ("threads", "processes"):
@@ -301,6 +253,19 @@ class Station:
                     os.environ.pop("ENGINE_SPIN_US", None)
                 else:
                     os.environ["ENGINE_SPIN_US"] = saved
+            self.write_summary()
+
+    def write_summary(self) -> tuple[Path, Path] | None:
+        """The batch summary from every record in `out_dir/<batch>/` (this run's and the
+        batch's earlier ones), whatever the slots' outcomes; a record there that cannot be
+        read leaves the summary out, says which on stderr, and keeps the run's results."""
+        self.summary = self.summary_error = None
+        try:
+            self.summary = records.write_batch_summary(self.out_dir, self.batch)
+        except (records.RecordError, OSError) as e:
+            self.summary_error = f"no batch summary: {e}"
+            print(f"hil bringup: {self.summary_error}", file=sys.stderr, flush=True)
+        return self.summary
 
     def _run_all(self) -> list[SlotResult]:
         if self.workers == "processes":

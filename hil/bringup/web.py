@@ -179,7 +179,7 @@ def serve(status: StationStatus, port: int = 0) -> PageServer:
         server = ThreadingHTTPServer((HOST, port), _handler(status))
     except OSError as exc:
         raise OSError(exc.errno, f"operator's page: cannot listen on {HOST}:{port} "
-                      f"({exc.strerror}); give another --page-port, or 0 for a free one") \
+                      f"({exc.strerror}); give another port (--page PORT), or 0 for a free one") \
             from exc
     server.daemon_threads = True
     thread = threading.Thread(target=server.serve_forever, name="bringup-page",
