@@ -9,6 +9,8 @@ import io
 import json
 import socket
 import statistics
+import urllib.error
+import urllib.request
 
 import pytest
 
@@ -114,8 +116,14 @@ def test_serials_from_stdin_and_a_failed_board_give_exit_1_with_its_record(
     out = tmp_path / "records"
     code, stdout, _err = run(capsys, "--slots", "1", "--fault", "0:wrong_firmware",
                              "--batch", "B9", "--station", "line-2", "--out", str(out),
-                             stdin="SN-0042\n", monkeypatch=monkeypatch)
+                             "--page", "0", stdin="SN-0042\n", monkeypatch=monkeypatch)
     assert code == 1
+    # the operator's page was served for the run, on this machine only, and closed after it
+    (url,) = [ln.split(": ", 1)[1] for ln in stdout.splitlines()
+              if ln.startswith("operator's page: ")]
+    assert url.startswith("http://127.0.0.1:")
+    with pytest.raises(urllib.error.URLError, match="refused"):
+        urllib.request.urlopen(url + "status.json", timeout=5)
     assert "slot 0 SN-0042: FAIL at 'Firmware version'" in stdout
     assert "0 of 1 board(s) passed" in stdout
     (rec,) = records_in(out / "B9")
@@ -239,3 +247,15 @@ def test_report_and_db_sync_are_hil_bringup_subcommands(capsys):
     assert exc.value.code == 0
     text = capsys.readouterr().out
     assert "report" in text and "db" in text and "run" in text
+
+
+def test_a_page_port_in_use_is_refused_before_any_board(capsys, tmp_path):
+    with socket.socket() as busy:
+        busy.bind(("127.0.0.1", 0))
+        busy.listen()
+        port = busy.getsockname()[1]
+        code, stdout, err = run(capsys, "--serial", "SN-0300", "--page", str(port),
+                                "--out", str(tmp_path / "o"))
+    assert code == 2 and f"cannot listen on 127.0.0.1:{port}" in err
+    assert "--page PORT" in err and "slot 0" not in stdout
+    assert not (tmp_path / "o").exists()

@@ -1,16 +1,21 @@
 """The operator's page in a real headless browser (Debian's Chromium through Playwright).
 
 Four simulated slots are driven through their phases from a thread, as the station's slot
-threads do; the page must show each slot's serial, phase, measurements and PASS/FAIL.
-`BRINGUP_PAGE_SHOT=docs/img/bringup_page.png` keeps the final screenshot (how the one in
-docs/ was made).
+threads do; the page must show each slot's serial, phase, measurements and PASS/FAIL. Then a
+real run: `hil bringup run --page 0` on three simulated boards, one faulty, and what its page
+shows at the end. `BRINGUP_PAGE_SHOT=docs/img/bringup_page.png` keeps that run's screenshot
+(how the one in docs/ was made).
 """
 
 from __future__ import annotations
 
 import json
 import os
+import queue
 import shutil
+import signal
+import subprocess
+import sys
 import threading
 import urllib.error
 import urllib.request
@@ -58,7 +63,7 @@ def page():
         browser = pw.chromium.launch(executable_path=str(CHROMIUM),
                                      args=["--no-sandbox", "--disable-gpu"])
         try:
-            yield browser.new_page(viewport={"width": 1400, "height": 320})
+            yield browser.new_page(viewport={"width": 1400, "height": 900})
         finally:
             browser.close()
 
@@ -92,7 +97,7 @@ def test_the_page_shows_every_slot_live(page, tmp_path):
         fail_row = page.locator("#slot-2 tr[data-name='rise_ms'] td").all_inner_texts()
         assert fail_row == ["rise_ms", "150 ms", "\u2264 120", "FAIL"]
         assert page.inner_text("#slot-0 .phase") == ""
-        shot = Path(os.environ.get("BRINGUP_PAGE_SHOT") or tmp_path / "page.png")
+        shot = tmp_path / "page.png"
         page.screenshot(path=str(shot))
         assert shot.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
     # the station gone: the page says so and keeps the last state on screen
@@ -119,3 +124,68 @@ def test_status_json_and_unknown_paths():
     srv.close()  # idempotent
     with serve(status, port) as again:  # the port is free again
         assert again.port == port
+
+
+def _lines(stream, out: queue.Queue) -> None:
+    for line in stream:
+        out.put(line)
+    out.put(None)
+
+
+def _wait_for(lines: queue.Queue, prefix: str, seen: list[str]) -> str:
+    while True:
+        line = lines.get(timeout=60)
+        assert line is not None, f"hil bringup run ended before {prefix!r}: {seen}"
+        seen.append(line)
+        if line.startswith(prefix):
+            return line[len(prefix):].strip()
+
+
+def test_the_page_of_a_real_run_shows_every_board_at_the_end(page, tmp_path):
+    """`hil bringup run --page 0`: three simulated boards, slot 2's motor leads swapped."""
+    cmd = [sys.executable, "-m", "hil.cli", "bringup", "run", "--slots", "3",
+           "--serial", "SN-2001", "--serial", "SN-2002", "--serial", "SN-2003",
+           "--fault", "2:motor_reversed", "--batch", "P1", "--station", "line-1",
+           "--out", str(tmp_path / "out"), "--page", "0", "--page-hold", "60"]
+    proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
+                            env={**os.environ, "PYTHONUNBUFFERED": "1"})
+    lines: queue.Queue = queue.Queue()
+    threading.Thread(target=_lines, args=(proc.stdout, lines), daemon=True).start()
+    seen: list[str] = []
+    try:
+        url = _wait_for(lines, "operator's page: ", seen)
+        assert url.startswith("http://127.0.0.1:") and url.endswith("/")
+        page.goto(url)  # while the slots run
+        page.wait_for_function("document.querySelectorAll('.slot').length === 3 && "
+                               "document.querySelectorAll('.slot.running').length === 0 && "
+                               "document.querySelectorAll('.slot.idle').length === 0",
+                               timeout=60_000)
+        held = _wait_for(lines, "operator's page: kept up 60 s more", seen)
+        assert url in held  # the run is over and the page is still there
+        assert "2 of 3 board(s) passed" in "".join(seen)
+        assert page.inner_text("#station") == "line-1"
+        assert [page.inner_text(f"#slot-{i} .serial") for i in range(3)] == \
+            ["SN-2001", "SN-2002", "SN-2003"]
+        assert [page.inner_text(f"#slot-{i} .state") for i in range(3)] == \
+            ["PASS", "PASS", "FAIL"]
+        assert page.inner_text("#slot-2 .phase") == "phase: Motor direction"
+        assert "motor's leads are swapped" in page.inner_text("#slot-2 .message")
+        row = page.locator("#slot-2 tr[data-name='motor_direction'] td").all_inner_texts()
+        assert row == ["motor_direction", "-1", "= 1", "FAIL"]
+        assert page.inner_text("#slot-0 .message") == "all checks passed"
+        ok = page.locator("#slot-0 tr[data-name='encoder_counts_per_mm'] td").all_inner_texts()
+        assert ok[0] == "encoder_counts_per_mm" and ok[-1] == "PASS"
+        shot = Path(os.environ.get("BRINGUP_PAGE_SHOT") or tmp_path / "page.png")
+        page.screenshot(path=str(shot), full_page=True)
+        assert shot.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+        proc.send_signal(signal.SIGINT)  # the operator ends the hold
+        assert proc.wait(timeout=20) == 1  # the boards' status: one failed
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+            proc.wait()
+    assert "Traceback" not in "".join(seen) + "".join(iter(lines.get, None))
+    # the page's server went with the run: the page says so and keeps the last state
+    page.wait_for_function("document.getElementById('stale').textContent !== ''",
+                           timeout=10_000)
+    assert page.inner_text("#slot-2 .state") == "FAIL"

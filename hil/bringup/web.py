@@ -32,9 +32,10 @@ PAGE = """<!doctype html>
 body{font-family:sans-serif;margin:0;background:#1d2127;color:#eee}
 header{padding:.6em 1em;background:#2b3038;font-size:1.3em}
 header .stale{color:#f0b030;font-size:.7em;margin-left:1em}
-#slots{display:grid;grid-template-columns:repeat(auto-fill,minmax(20em,1fr));gap:1em;
+#slots{display:grid;grid-template-columns:repeat(auto-fill,minmax(24em,1fr));gap:1em;
  padding:1em}
-.slot{background:#2b3038;border-radius:.5em;padding:.8em;border-top:.5em solid #555}
+.slot{background:#2b3038;border-radius:.5em;padding:.8em;border-top:.5em solid #555;
+ min-width:0}
 .slot.running{border-color:#3a7bd5}.slot.pass{border-color:#2a9d2a}
 .slot.fail,.slot.error,.slot.aborted{border-color:#d03030}
 .head{display:flex;justify-content:space-between;align-items:baseline}
@@ -44,8 +45,10 @@ header .stale{color:#f0b030;font-size:.7em;margin-left:1em}
 .pass .state{background:#2a9d2a}.fail .state,.error .state,.aborted .state{background:#d03030}
 .running .state{background:#3a7bd5}
 .phase{color:#ccc;min-height:1.2em}.message{color:#ffb0a0;min-height:1.2em;margin:.3em 0}
+.pass .message{color:#a0e0a0}
 table{width:100%;border-collapse:collapse;font-size:.85em}
 td{padding:.1em .3em;border-bottom:1px solid #3a3f47}td.v{text-align:right}
+td.n{overflow-wrap:anywhere}td.v,td.l,td.PASS,td.FAIL,td.UNSET{white-space:nowrap}
 td.FAIL{color:#ff8070;font-weight:bold}td.PASS{color:#80e080}
 </style></head>
 <body><header>Station <span id="station"></span><span id="stale" class="stale"></span></header>
@@ -66,6 +69,7 @@ function fmt(v) {
   return String(v);
 }
 function limits(m) {
+  if (m.low !== null && m.low === m.high) return "= " + fmt(m.low);
   if (m.low !== null && m.high !== null) return "[" + fmt(m.low) + ", " + fmt(m.high) + "]";
   if (m.low !== null) return "\\u2265 " + fmt(m.low);
   if (m.high !== null) return "\\u2264 " + fmt(m.high);
