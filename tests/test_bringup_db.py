@@ -6,6 +6,7 @@ import json
 import socket
 import sqlite3
 import threading
+import time
 
 import pytest
 from bringup_support import postgres_bin, private_postgres, run_board
@@ -194,3 +195,43 @@ def test_postgresql_takes_slots_storing_at_once(postgres_url, tmp_path):
     vbus = next(m for m in report["measurements"] if m["measurement"] == "vbus")
     assert sorted(vbus["values"]) == pytest.approx([11.8, 11.9, 12.0, 12.1])
     assert report["failed_boards"][0]["serial"] == "P-3"
+
+
+def test_slot_processes_spooling_beside_a_replaying_one_lose_no_run(tmp_path, fast_retries):
+    """Two processes whose database is away spool their runs while a third, whose database
+    answers, replays the spool (a rewrite) before each of its own: with the writers' lock
+    every run ends in the database or the spool, none lost, none twice."""
+    import multiprocessing
+    import os
+
+    base = records.run_from_record(run_board("SN-0", png=b""), batch="B1", station="st-1")
+    down = f"postgresql+psycopg://hil@127.0.0.1:{_closed_port()}/bringup"
+    good = station_db.default_url(tmp_path)
+
+    def writer(k: int, url: str) -> None:
+        code = 0
+        try:
+            for i in range(8):
+                run = {**base, "serial": f"P{k}-{i}", "start_ms": base["start_ms"] + i}
+                records.store_or_spool(tmp_path, url, run)
+                if url == good:
+                    time.sleep(0.05)  # its replays spread over the others' spooling
+        except BaseException:  # noqa: BLE001 - the exit status says so
+            code = 1
+        finally:
+            os._exit(code)
+
+    mp = multiprocessing.get_context("fork")
+    procs = [mp.Process(target=writer, args=(k, down if k < 2 else good)) for k in range(3)]
+    for p in procs:
+        p.start()
+    for p in procs:
+        p.join(60)
+    assert [p.exitcode for p in procs] == [0, 0, 0]
+    db = station_db.StationDB(good)
+    with db.engine.connect() as conn:
+        stored = [r[0] for r in conn.execute(select(station_db.runs.c.dut_serial))]
+    db.close()
+    spooled = [r["serial"] for r in station_db.read_spool(tmp_path)]
+    assert sorted(stored + spooled) == sorted(f"P{k}-{i}" for k in range(3) for i in range(8))
+    assert {s for s in stored if s.startswith("P2-")} == {f"P2-{i}" for i in range(8)}

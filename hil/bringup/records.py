@@ -325,16 +325,24 @@ def output_callbacks(out_dir: Path, *, batch: str, station: str,
     def store(record: TestRecord) -> None:
         json_path, _ = paths(record)
         run = run_from_record(record, batch=batch, station=station, record_path=json_path)
-        with station_db.writer_lock(out_dir):
-            store_or_spool(out_dir, url, run, holder)
+        store_or_spool(out_dir, url, run, holder)
 
     return [write_files, store]
 
 
 def store_or_spool(out_dir: Path, url: str, run: Mapping[str, Any],
                    holder: dict[str, station_db.StationDB] | None = None) -> bool:
-    """Replay the spool, then store the run; on a database error spool it. True: stored."""
-    holder = {} if holder is None else holder
+    """Replay the spool, then store the run; on a database error spool it. True: stored.
+
+    Under the records folder's writers' lock (`db.writer_lock`): the slots' threads and
+    processes, and a `hil bringup db sync`, take turns, so a replay's rewrite of the spool
+    never drops a run another writer spooled meanwhile."""
+    with station_db.writer_lock(out_dir):
+        return _store_or_spool(out_dir, url, run, {} if holder is None else holder)
+
+
+def _store_or_spool(out_dir: Path, url: str, run: Mapping[str, Any],
+                    holder: dict[str, station_db.StationDB]) -> bool:
     try:
         if "db" not in holder:
             holder["db"] = station_db.StationDB(url)
