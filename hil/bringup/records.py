@@ -109,6 +109,14 @@ def _limits(validator_list: list[Any]) -> tuple[float | None, float | None, str]
     return low, high, "; ".join(texts)
 
 
+def _units(unit: Any) -> str:
+    """A measurement's units as shown: the suffix (`mA`), else the name; "" for none
+    (OpenHTF's `units.NONE` is named 'None', with no suffix)."""
+    if unit is None or (unit.suffix is None and unit.code is None):
+        return ""
+    return str(unit.suffix or unit.name)
+
+
 def margin(value: Any, low: float | None, high: float | None) -> float | None:
     """How far a value is inside its limits (negative: outside), in its own units."""
     if not isinstance(value, int | float) or (low is None and high is None):
@@ -154,7 +162,7 @@ def run_from_record(record: TestRecord, *, batch: str, station: str,
             value = _plain(m.measured_value.value) if m.measured_value.is_value_set else None
             measured.append({
                 "name": name, "value": value,
-                "units": (m.units.suffix or m.units.name) if m.units is not None else "",
+                "units": _units(m.units),
                 "low": low, "high": high, "limits": text, "outcome": _outcome(m.outcome),
                 "margin": margin(value, low, high),
             })

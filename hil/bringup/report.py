@@ -167,7 +167,11 @@ def _pct(x: float | None) -> str:
 
 
 def _num(x: float | None) -> str:
-    return "n/a" if x is None else f"{x:.4g}"
+    if x is None:
+        return "n/a"
+    if float(x).is_integer() and abs(x) < 1e9:
+        return str(int(x))  # a code or a count: 10000, not 1e+04
+    return f"{x:.4g}"
 
 
 def format_text(report: dict[str, Any]) -> str:
@@ -181,16 +185,20 @@ def format_text(report: dict[str, Any]) -> str:
         out.append(f"  {b['batch']:<16} {b['boards']:>6} {b['runs']:>5} {b['passed']:>5} "
                    f"{b['failed']:>5} {_pct(b['yield']):>8} {_pct(b['first_pass_yield']):>10}")
     out.append("\nyield per phase (runs that ran it)")
+    pw = max([32] + [len(ph["phase"]) for ph in report["phases"]])
     for ph in report["phases"]:
-        out.append(f"  {ph['phase']:<32} {ph['passed']:>4}/{ph['runs']:<4} "
+        out.append(f"  {ph['phase']:<{pw}} {ph['passed']:>4}/{ph['runs']:<4} "
                    f"{_pct(ph['yield']):>8}")
     out.append("\nmeasurements")
-    out.append(f"  {'name':<24} {'units':<6} {'n':>4} {'mean':>9} {'std':>9} {'low':>8} "
-               f"{'high':>8} {'Cp':>6} {'Cpk':>6} {'fail':>4}")
+    nw = max([24] + [len(m["measurement"]) for m in report["measurements"]])
+    uw = max([6] + [len(m["units"] or "") for m in report["measurements"]])
+    out.append(f"  {'name':<{nw}} {'units':<{uw}} {'n':>4} {'mean':>9} {'std':>9} {'low':>8} "
+               f"{'high':>8} {'Cp':>7} {'Cpk':>7} {'fail':>4}")
     for m in report["measurements"]:
-        out.append(f"  {m['measurement']:<24} {m['units']:<6} {m['n']:>4} {_num(m['mean']):>9} "
-                   f"{_num(m['std']):>9} {_num(m['low']):>8} {_num(m['high']):>8} "
-                   f"{_num(m['cp']):>6} {_num(m['cpk']):>6} {m['failed']:>4}")
+        out.append(f"  {m['measurement']:<{nw}} {m['units'] or '':<{uw}} {m['n']:>4} "
+                   f"{_num(m['mean']):>9} {_num(m['std']):>9} {_num(m['low']):>8} "
+                   f"{_num(m['high']):>8} {_num(m['cp']):>7} {_num(m['cpk']):>7} "
+                   f"{m['failed']:>4}")
     out.append(f"\nfailed boards: {len(report['failed_boards'])}")
     for f in report["failed_boards"]:
         out.append(f"  {f['batch']} {f['serial']} ({f['outcome']}, slot {f['slot']}, "
