@@ -81,15 +81,22 @@ def test_each_fault_is_caught_by_its_phase_with_its_message(station_run, fault):
     assert check.failure in diag.description
 
 
-def test_each_board_has_its_json_record_and_the_status_shows_every_slot(station_run):
+def test_each_board_has_its_record_and_report_and_the_status_shows_every_slot(station_run):
     station, results, out, faults = station_run
-    files = sorted(out.glob("*.json"))
-    assert [f.name.split(".")[0] for f in files] == [r.serial for r in results]
-    assert not list(out.glob("*.partial"))
-    for f in files:
+    folder = out / "B7"
+    files = sorted(p for p in folder.glob("*.json") if p.name != "batch_summary.json")
+    assert [f.name.split("_")[0] for f in files] == [r.serial for r in results]
+    assert not [p for p in folder.iterdir() if p.name.startswith(".")]  # no temporary file
+    for f, r in zip(files, results, strict=True):
         rec = json.loads(f.read_text())
-        assert rec["metadata"]["batch"] == "B7"
-        assert rec["outcome"] in ("PASS", "FAIL")
+        assert rec["metadata"]["batch"] == "B7" and rec["metadata"]["station"] == "test-line"
+        assert rec["outcome"] == r.outcome and rec["outcome"] in ("PASS", "FAIL")
+        page = f.with_suffix(".html").read_text()
+        assert f"badge {r.outcome}" in page
+        if r.failed_phase:  # the board's report says why, with the procedure's check
+            assert "Why it failed" in page and r.failed_phase in page
+    summary = json.loads((folder / "batch_summary.json").read_text())
+    assert (summary["boards"], summary["passed"]) == (len(results), 1)
     views = station.status.snapshot()
     assert [v.serial for v in views] == [r.serial for r in results]
     assert views[0].state == "pass" and views[0].message == "all checks passed"
