@@ -248,7 +248,7 @@ def _run(args: argparse.Namespace, stdin: TextIO | None = None) -> int:
     except (InputError, SerialError, fixtures.FixtureError, ValueError) as e:
         print(f"hil bringup run: {e}", file=sys.stderr)
         return 2
-    page = None
+    page: web.PageServer | None = None
     if args.page is not None:
         assert station.status is not None
         try:
