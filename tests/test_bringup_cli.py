@@ -246,7 +246,12 @@ def test_report_and_db_sync_are_hil_bringup_subcommands(capsys):
         main(["bringup", "--help"])
     assert exc.value.code == 0
     text = capsys.readouterr().out
-    assert "report" in text and "db" in text and "run" in text
+    listed = [ln.split()[0] for ln in text.splitlines()
+              if ln.startswith("    ") and not ln.startswith("     ")]
+    assert listed[:3] == ["run", "report", "db"]
+    with pytest.raises(SystemExit):
+        main(["bringup", "db", "--help"])
+    assert "sync" in capsys.readouterr().out
 
 
 def test_a_page_port_in_use_is_refused_before_any_board(capsys, tmp_path):
