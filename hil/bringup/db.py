@@ -165,7 +165,14 @@ class StationDB:
         if parsed.get_backend_name() == "sqlite":
             connect_args["timeout"] = busy_timeout_s
             if parsed.database and parsed.database != ":memory:":
-                Path(parsed.database).parent.mkdir(parents=True, exist_ok=True)
+                folder = Path(parsed.database).parent
+                try:
+                    folder.mkdir(parents=True, exist_ok=True)
+                except OSError as exc:  # a folder it cannot make: the run is spooled
+                    raise DatabaseError(
+                        f"station database {describe_url(url)}: cannot make its folder "
+                        f"{folder} ({exc.strerror}); give a --db in a folder you can write"
+                    ) from exc
         elif parsed.get_backend_name() == "postgresql" and "connect_timeout" not in parsed.query:
             connect_args["connect_timeout"] = connect_timeout_s
         try:

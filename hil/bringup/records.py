@@ -25,7 +25,6 @@ from __future__ import annotations
 import base64
 import html
 import json
-import logging
 import math
 import os
 import re
@@ -41,8 +40,6 @@ from openhtf.output.callbacks import json_factory
 from openhtf.util import validators
 
 from hil.bringup import db as station_db
-
-_LOG = logging.getLogger(__name__)
 
 #: the attachment a board's report embeds
 STEP_RESPONSE = "step_response.png"
@@ -364,11 +361,13 @@ def _store_or_spool(out_dir: Path, url: str, run: Mapping[str, Any],
         return True
     except station_db.DatabaseError as exc:
         spool = station_db.spool_run(out_dir, run)
-        msg = (f"hil bringup: board {run['serial']}: not stored in the station database: {exc} "
-               f"The run is kept in {spool} (and its JSON record); run `hil bringup db sync "
-               f"--out {out_dir}` once the database is back.")
-        print(msg, file=sys.stderr)
-        _LOG.error(msg)
+        db_arg = "" if url == station_db.default_url(out_dir) \
+            else f" --db {station_db.describe_url(url)}"
+        # stderr only: a log record as well would print it twice on an unconfigured logger
+        print(f"hil bringup: board {run['serial']}: not stored in the station database: "
+              f"{str(exc).rstrip('.')}. The run is kept in {spool} (and its JSON record); run "
+              f"`hil bringup db sync --out {out_dir}{db_arg}` once the database is back.",
+              file=sys.stderr, flush=True)
         return False
 
 
