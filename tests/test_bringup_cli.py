@@ -148,8 +148,9 @@ def test_every_board_passing_gives_exit_0_also_when_the_database_is_away(capsys,
     assert code == 0, stdout  # the board's outcome, not the database's
     assert "slot 0 SN-0100: PASS: all checks passed" in stdout
     assert "1 of 1 board(s) passed" in stdout
-    assert "board SN-0100: not stored in the station database" in err
-    assert "Connection refused" in err and "hil bringup db sync" in err
+    assert err.count("board SN-0100: not stored in the station database") == 1
+    assert "Connection refused" in err
+    assert f"run `hil bringup db sync --out {tmp_path} --db {down}` once" in err
     spool = station_db.spool_path(tmp_path)
     assert f"1 run(s) not in the database yet, kept in {spool}" in stdout
     assert f"hil bringup db sync --out {tmp_path} --db {down}" in stdout
@@ -252,6 +253,14 @@ def test_report_and_db_sync_are_hil_bringup_subcommands(capsys):
     with pytest.raises(SystemExit):
         main(["bringup", "db", "--help"])
     assert "sync" in capsys.readouterr().out
+
+
+def test_a_database_folder_that_cannot_be_made_spools_the_run(capsys, tmp_path):
+    code, _stdout, err = run(capsys, "--serial", "SN-0400", "--out", str(tmp_path),
+                             "--batch", "R1", "--db", "sqlite:////proc/no-such/x.sqlite")
+    assert code == 0
+    assert "cannot make its folder /proc/no-such" in err and "hil bringup db sync" in err
+    assert [r["serial"] for r in station_db.read_spool(tmp_path)] == ["SN-0400"]
 
 
 def test_a_page_port_in_use_is_refused_before_any_board(capsys, tmp_path):
