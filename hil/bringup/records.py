@@ -25,13 +25,11 @@ from __future__ import annotations
 import base64
 import html
 import json
-import logging
 import math
 import os
 import re
 import sys
 import tempfile
-import threading
 import time
 from collections.abc import Callable, Mapping
 from pathlib import Path
@@ -43,8 +41,6 @@ from openhtf.util import validators
 
 from hil.bringup import db as station_db
 
-_LOG = logging.getLogger(__name__)
-
 #: the attachment a board's report embeds
 STEP_RESPONSE = "step_response.png"
 #: the batch summary files in `out_dir/<batch>/`
@@ -53,17 +49,8 @@ SUMMARY_HTML = "batch_summary.html"
 
 RecordCallback = Callable[[TestRecord], None]
 
-_locks: dict[Path, threading.Lock] = {}
-_locks_guard = threading.Lock()
-
-
 class RecordError(RuntimeError):
     """A record file that cannot be read (corrupt, not an OpenHTF record); names the file."""
-
-
-def _folder_lock(folder: Path) -> threading.Lock:
-    with _locks_guard:
-        return _locks.setdefault(folder.resolve(), threading.Lock())
 
 
 def safe_name(text: str) -> str:
@@ -119,6 +106,14 @@ def _limits(validator_list: list[Any]) -> tuple[float | None, float | None, str]
     return low, high, "; ".join(texts)
 
 
+def _units(unit: Any) -> str:
+    """A measurement's units as shown: the suffix (`mA`), else the name; "" for none
+    (OpenHTF's `units.NONE` is named 'None', with no suffix)."""
+    if unit is None or (unit.suffix is None and unit.code is None):
+        return ""
+    return str(unit.suffix or unit.name)
+
+
 def margin(value: Any, low: float | None, high: float | None) -> float | None:
     """How far a value is inside its limits (negative: outside), in its own units."""
     if not isinstance(value, int | float) or (low is None and high is None):
@@ -129,7 +124,8 @@ def margin(value: Any, low: float | None, high: float | None) -> float | None:
     return float(min(sides))
 
 
-def _phase_message(phase: PhaseRecord, measured: list[dict[str, Any]]) -> str:
+def _phase_message(phase: PhaseRecord, measured: list[dict[str, Any]],
+                   diagnoses: list[Any]) -> str:
     result = getattr(phase.result, "phase_result", None)
     exc_val = getattr(result, "exc_val", None)
     parts: list[str] = []
@@ -142,10 +138,12 @@ def _phase_message(phase: PhaseRecord, measured: list[dict[str, Any]]) -> str:
         elif m["outcome"] == "UNSET" and phase.outcome is not None \
                 and _outcome(phase.outcome) != "PASS":
             parts.append(f"{m['name']} not measured")
-    for diag in list(phase.failure_diagnosis_results) + list(phase.diagnosis_results):
-        desc = getattr(diag, "description", "") or ""
-        if desc:
-            parts.append(str(desc))
+    # the phase keeps its diagnoses' results; their descriptions are the test record's
+    results = list(phase.failure_diagnosis_results) + list(phase.diagnosis_results)
+    for diag in diagnoses:
+        desc = str(getattr(diag, "description", "") or "")
+        if getattr(diag, "result", None) in results and desc and desc not in parts:
+            parts.append(desc)
     return "; ".join(parts)
 
 
@@ -161,14 +159,14 @@ def run_from_record(record: TestRecord, *, batch: str, station: str,
             value = _plain(m.measured_value.value) if m.measured_value.is_value_set else None
             measured.append({
                 "name": name, "value": value,
-                "units": (m.units.suffix or m.units.name) if m.units is not None else "",
+                "units": _units(m.units),
                 "low": low, "high": high, "limits": text, "outcome": _outcome(m.outcome),
                 "margin": margin(value, low, high),
             })
         start, end = phase.start_time_millis, phase.end_time_millis
         phases.append({
             "name": phase.name, "outcome": _outcome(phase.outcome),
-            "message": _phase_message(phase, measured),
+            "message": _phase_message(phase, measured, list(record.diagnoses)),
             "duration_s": (end - start) / 1000.0 if start and end else None,
             "measurements": measured,
         })
@@ -332,16 +330,24 @@ def output_callbacks(out_dir: Path, *, batch: str, station: str,
     def store(record: TestRecord) -> None:
         json_path, _ = paths(record)
         run = run_from_record(record, batch=batch, station=station, record_path=json_path)
-        with _folder_lock(out_dir):
-            store_or_spool(out_dir, url, run, holder)
+        store_or_spool(out_dir, url, run, holder)
 
     return [write_files, store]
 
 
 def store_or_spool(out_dir: Path, url: str, run: Mapping[str, Any],
                    holder: dict[str, station_db.StationDB] | None = None) -> bool:
-    """Replay the spool, then store the run; on a database error spool it. True: stored."""
-    holder = {} if holder is None else holder
+    """Replay the spool, then store the run; on a database error spool it. True: stored.
+
+    Under the records folder's writers' lock (`db.writer_lock`): the slots' threads and
+    processes, and a `hil bringup db sync`, take turns, so a replay's rewrite of the spool
+    never drops a run another writer spooled meanwhile."""
+    with station_db.writer_lock(out_dir):
+        return _store_or_spool(out_dir, url, run, {} if holder is None else holder)
+
+
+def _store_or_spool(out_dir: Path, url: str, run: Mapping[str, Any],
+                    holder: dict[str, station_db.StationDB]) -> bool:
     try:
         if "db" not in holder:
             holder["db"] = station_db.StationDB(url)
@@ -355,11 +361,13 @@ def store_or_spool(out_dir: Path, url: str, run: Mapping[str, Any],
         return True
     except station_db.DatabaseError as exc:
         spool = station_db.spool_run(out_dir, run)
-        msg = (f"hil bringup: board {run['serial']}: not stored in the station database: {exc} "
-               f"The run is kept in {spool} (and its JSON record); run `hil bringup db sync "
-               f"--out {out_dir}` once the database is back.")
-        print(msg, file=sys.stderr)
-        _LOG.error(msg)
+        db_arg = "" if url == station_db.default_url(out_dir) \
+            else f" --db {station_db.describe_url(url)}"
+        # stderr only: a log record as well would print it twice on an unconfigured logger
+        print(f"hil bringup: board {run['serial']}: not stored in the station database: "
+              f"{str(exc).rstrip('.')}. The run is kept in {spool} (and its JSON record); run "
+              f"`hil bringup db sync --out {out_dir}{db_arg}` once the database is back.",
+              file=sys.stderr, flush=True)
         return False
 
 
