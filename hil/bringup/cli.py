@@ -18,24 +18,21 @@ import os
 import sys
 import time
 from pathlib import Path
-from typing import TextIO
+from typing import TYPE_CHECKING, TextIO
 
 from hil import fixtures, schemas
-from hil.bringup import db as station_db
-from hil.bringup import records, report_cli, web
+from hil.bringup import report_cli
+from hil.bringup.defaults import DEFAULT_OUT, SERIAL_PATTERN, SQLITE_NAME
 from hil.bringup.faults import FAULTS, check_fault
-from hil.bringup.plugs import SlotConfig, scan_serials
-from hil.bringup.station import (
-    DEFAULT_OUT,
-    SERIAL_PATTERN,
-    SerialError,
-    Station,
-    check_serials,
-    default_batch,
-    quiet_openhtf,
-)
 from hil.cli_types import non_negative_int, positive_int
 from hil.targets import check_target
+
+if TYPE_CHECKING:
+    from hil.bringup.station import Station
+    from hil.bringup.web import PageServer
+
+# OpenHTF (which installs its own Ctrl-C handler when imported) and SQLAlchemy are imported
+# by `hil bringup run` itself, not when `hil` builds its parser (hil/bringup/defaults.py).
 
 MAX_SLOTS = 64
 
@@ -82,7 +79,7 @@ def add_parser(subparsers: argparse._SubParsersAction) -> None:
                      help=f"the records' folder (default {DEFAULT_OUT}/)")
     run.add_argument("--db", default=None, metavar="URL",
                      help="the station database, e.g. postgresql+psycopg://user@host/bringup "
-                          f"(default: SQLite, --out/{station_db.SQLITE_NAME})")
+                          f"(default: SQLite, --out/{SQLITE_NAME})")
     run.add_argument("--page", type=non_negative_int, default=None, metavar="PORT",
                      help="serve the operator's page on http://127.0.0.1:PORT/ while the "
                           "slots run (0: a free port; the URL is printed)")
@@ -145,7 +142,9 @@ def parse_faults(items: list[str], slots: int) -> dict[int, str]:
 def plan(args: argparse.Namespace, stdin: TextIO) -> Station:
     """The station the arguments describe, every input checked; InputError (or a
     FixtureError/SerialError, ValueErrors too) when one is bad."""
-    from hil.bringup import procedure
+    from hil.bringup import procedure, records
+    from hil.bringup.plugs import SlotConfig, scan_serials
+    from hil.bringup.station import Station, check_serials, default_batch
 
     station_name, batch = args.station, args.batch
     slot_specs: list[schemas.StationSlot] | None = None
@@ -231,7 +230,7 @@ def _check_db_url(url: str) -> None:
                          "postgresql+psycopg://user@host/dbname") from None
 
 
-def _hold_page(page: web.PageServer, seconds: float) -> None:
+def _hold_page(page: PageServer, seconds: float) -> None:
     if seconds <= 0:
         return
     print(f"operator's page: kept up {seconds:g} s more ({page.url}; Ctrl-C ends it)",
@@ -243,12 +242,15 @@ def _hold_page(page: web.PageServer, seconds: float) -> None:
 
 
 def _run(args: argparse.Namespace, stdin: TextIO | None = None) -> int:
+    from hil.bringup import web
+    from hil.bringup.station import SerialError, quiet_openhtf
+
     try:
         station = plan(args, stdin or sys.stdin)
     except (InputError, SerialError, fixtures.FixtureError, ValueError) as e:
         print(f"hil bringup run: {e}", file=sys.stderr)
         return 2
-    page: web.PageServer | None = None
+    page: PageServer | None = None
     if args.page is not None:
         assert station.status is not None
         try:
@@ -274,6 +276,8 @@ def _run(args: argparse.Namespace, stdin: TextIO | None = None) -> int:
 
 def _print_where(station: Station) -> None:
     """Where the run's summary and database are, and the runs still to store."""
+    from hil.bringup import db as station_db
+
     if station.summary is not None:
         print(f"batch summary: {station.summary[1]} (and {station.summary[0].name})")
     url = station.db_url or station_db.default_url(station.out_dir)

@@ -43,8 +43,8 @@ from sqlalchemy import (
 from sqlalchemy.engine import Connection, CursorResult, Engine, make_url
 from sqlalchemy.exc import ArgumentError, IntegrityError, OperationalError
 
-#: the database file's name in the records folder
-SQLITE_NAME = "bringup.sqlite"
+from hil.bringup.defaults import SQLITE_NAME
+
 #: the spool file's name in the records folder
 SPOOL_NAME = "bringup-spool.jsonl"
 #: the lock file that orders the writers of one records folder's spool and database

@@ -13,20 +13,16 @@ import sys
 from pathlib import Path
 from typing import Any
 
-from hil.bringup import db as station_db
-from hil.bringup.report import ReportError, build_report, format_text, write_histograms
-
-#: where the station writes its records unless told otherwise
-DEFAULT_OUT = Path("out/bringup")
+from hil.bringup.defaults import DEFAULT_OUT, SQLITE_NAME
 
 
 def _db_args(p: argparse.ArgumentParser) -> None:
     p.add_argument("--out", type=Path, default=DEFAULT_OUT,
                    help=f"the station's records folder (default {DEFAULT_OUT}); its "
-                   f"{station_db.SQLITE_NAME} is the default database")
+                   f"{SQLITE_NAME} is the default database")
     p.add_argument("--db", metavar="URL",
                    help="station database URL, e.g. postgresql+psycopg://user@host/bringup "
-                   f"(default: sqlite in --out/{station_db.SQLITE_NAME})")
+                   f"(default: sqlite in --out/{SQLITE_NAME})")
 
 
 def add_report_parser(sub: Any) -> None:
@@ -58,9 +54,12 @@ def add_report_parser(sub: Any) -> None:
 
 
 def _url(args: argparse.Namespace, *, must_exist: bool) -> str:
+    from hil.bringup import db as station_db
+    from hil.bringup.report import ReportError
+
     if args.db:
         return str(args.db)
-    path = Path(args.out) / station_db.SQLITE_NAME
+    path = Path(args.out) / SQLITE_NAME
     if must_exist and not path.exists():
         raise ReportError(f"no station database at {path}: give the station's records folder "
                           "with --out, or the database with --db URL")
@@ -69,6 +68,9 @@ def _url(args: argparse.Namespace, *, must_exist: bool) -> str:
 
 def cmd_report(args: argparse.Namespace) -> int:
     """`hil bringup report`."""
+    from hil.bringup import db as station_db  # SQLAlchemy: imported by the command only
+    from hil.bringup.report import ReportError, build_report, format_text, write_histograms
+
     try:
         db = station_db.StationDB(_url(args, must_exist=True), retries=2)
         try:
@@ -91,6 +93,8 @@ def cmd_report(args: argparse.Namespace) -> int:
 
 def cmd_db_sync(args: argparse.Namespace) -> int:
     """`hil bringup db sync`."""
+    from hil.bringup import db as station_db
+
     try:
         db = station_db.StationDB(_url(args, must_exist=False))
         try:

@@ -28,6 +28,7 @@ import openhtf as htf
 from openhtf.core.test_record import PhaseOutcome, TestRecord
 
 from hil.bringup import procedure, records
+from hil.bringup.defaults import DEFAULT_OUT, SERIAL_PATTERN
 from hil.bringup.plugs import (
     FifoLock,
     InstrumentsPlug,
@@ -39,10 +40,7 @@ from hil.bringup.plugs import (
 from hil.bringup.status import StationStatus
 from hil.report import Limit
 
-DEFAULT_OUT = Path("out/bringup")
 TEST_NAME = "dspid_bringup"
-#: a serial number as the labels print it: letters, digits and dashes, 4..32 characters
-SERIAL_PATTERN = r"[A-Z0-9][A-Z0-9-]{3,31}"
 
 RecordCallback = Callable[[TestRecord], None]
 
