@@ -291,7 +291,7 @@ def _set_speed(run: Run, s: dict) -> None:
 
 
 def _broadcast_speed(run: Run, s: dict) -> None:
-    from protocol.commands import mc as cmds
+    from protocol.nodes import mc as cmds
 
     run.rig.broadcast(cmds.SetSpeed(speed=int(s["speed"])))
     run.rig.setpoints[:] = [int(s["speed"])] * len(run.rig.mcs)

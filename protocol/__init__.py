@@ -4,14 +4,13 @@ from .commands import (
     NODES,
     Payload,
     decode_payload,
-    mc,
     payload_class,
     reply_class,
     request_class,
-    supervisor,
 )
 from .decoder import Decoder, ErrorEvent, Event, PacketEvent, ReferenceDecoder, event_from_json
 from .fields import PayloadError
+from .nodes import mc, supervisor
 from .packet import MAX_DATA, Packet, ProtocolError, to_byte
 
 __all__ = [

@@ -6,6 +6,7 @@ import tomllib
 from dataclasses import dataclass, field
 from functools import cache
 from pathlib import Path
+from typing import Any
 
 CATALOG_PATH = Path(__file__).with_name("catalog.toml")
 
@@ -133,7 +134,7 @@ class Node:
 class Catalog:
     """The whole catalogue: constants, status codes and nodes."""
 
-    constants: dict
+    constants: dict[str, Any]  # the [protocol] table: ints and one-character strings
     statuses: tuple[Status, ...]
     nodes: dict[str, Node] = field(default_factory=dict)
 
@@ -172,7 +173,7 @@ class Catalog:
         raise KeyError(name)
 
 
-def _field(where: str, raw: dict) -> Field:
+def _field(where: str, raw: dict[str, Any]) -> Field:
     known = {"name", "type", "unit", "scale", "min", "max", "allowed", "length"}
     extra = set(raw) - known
     if extra:
@@ -193,7 +194,7 @@ def _field(where: str, raw: dict) -> Field:
     )
 
 
-def _fields(where: str, raws: list, max_data: int) -> tuple[Field, ...]:
+def _fields(where: str, raws: list[dict[str, Any]], max_data: int) -> tuple[Field, ...]:
     fields = tuple(_field(f"{where}[{i}]", r) for i, r in enumerate(raws))
     names = [f.name for f in fields]
     if len(set(names)) != len(names):

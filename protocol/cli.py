@@ -228,10 +228,13 @@ class _Table:
 
     def meaning(self, e: PacketEvent) -> str:
         """The payload decoded by name, or why it cannot be."""
+        node = self.node
+        if node is None:
+            return ""
         try:
-            c = commands.command(self.node, e.cmd)
+            c = commands.command(node, e.cmd)
         except PayloadError:
-            return f"(no {self.node} command {byte_repr(e.cmd)})"
+            return f"(no {node} command {byte_repr(e.cmd)})"
         directions = ("request",) if self.as_node else ("request", "reply")
         decoded: list[tuple[str, Payload]] = []
         problems: list[str] = []
@@ -239,7 +242,7 @@ class _Table:
             if d == "reply" and not c.has_reply:
                 continue
             try:
-                decoded.append((d, commands.decode_payload(self.node, c.cmd, e.data, d)))
+                decoded.append((d, commands.decode_payload(node, c.cmd, e.data, d)))
             except PayloadError as err:
                 problems.append(f"{d}: {err.what}")
         if len(decoded) == 1:
@@ -266,10 +269,11 @@ class _Output:
 
     def add(self, events: Iterable[Event]) -> None:
         """Format events into the pending lines."""
-        if self.as_json:
+        table = self.table
+        if self.as_json or table is None:
             self.lines.extend(e.to_json() for e in events)
         else:
-            self.lines.extend(self.table.row(e) for e in events)
+            self.lines.extend(table.row(e) for e in events)
 
     def flush(self) -> None:
         """Write the pending lines."""
@@ -327,7 +331,7 @@ def cmd_decode(args: argparse.Namespace, out: IO[str], stdin: IO[bytes]) -> int:
 # ---------------------------------------------------------------------------- catalog
 
 
-def _field_json(f: Field) -> dict:
+def _field_json(f: Field) -> dict[str, object]:
     lo_hi = f.raw_range
     return {
         "name": f.name,
@@ -341,7 +345,7 @@ def _field_json(f: Field) -> dict:
     }
 
 
-def catalog_json(node: str | None) -> dict:
+def catalog_json(node: str | None) -> dict[str, object]:
     """The catalogue (or one node of it) as a JSON-ready dict."""
     cat = default()
     keys = [node] if node else list(cat.nodes)

@@ -1,4 +1,5 @@
-"""Generate the firmware's C header and the docs tables from the catalogue.
+"""Generate the firmware's C header, the docs tables, the typed payload stub
+(protocol/nodes.pyi) and the Wireshark dissector (protocol/dsnavcon.lua) from the catalogue.
 
     python -m protocol.codegen          # rewrite the generated files
     python -m protocol.codegen --check  # exit 1 if any generated file is stale
@@ -10,11 +11,15 @@ import argparse
 import sys
 from pathlib import Path
 
+from . import wireshark
 from .catalog import Catalog, Field, default
+from .commands import camel
+from .fields import python_type
 
 ROOT = Path(__file__).resolve().parent.parent
 C_HEADER = ROOT / "firmware" / "common" / "proto_catalog.h"
 DOCS = ROOT / "docs" / "protocol.md"
+STUB = Path(__file__).with_name("nodes.pyi")
 BEGIN = "<!-- BEGIN GENERATED FROM protocol/catalog.toml: do not edit by hand -->"
 END = "<!-- END GENERATED -->"
 
@@ -155,11 +160,47 @@ def docs_page(cat: Catalog, current: str) -> str:
     return head + BEGIN + "\n\n" + docs_tables(cat) + "\n" + END + tail
 
 
+def _stub_class(name: str, fields: tuple[Field, ...], doc: str) -> list[str]:
+    out = ["    @dataclass(frozen=True, repr=False)", f"    class {name}(Payload):"]
+    out.append(f"        # {doc}"[:100].rstrip())
+    if not fields:
+        out.append("        pass")
+    for f in fields:
+        out.append(f"        {f.name}: {python_type(f).__name__}")
+    return out
+
+
+def payload_stub(cat: Catalog) -> str:
+    """The text of protocol/nodes.pyi: every node's payload classes with their fields' types."""
+    out = [
+        "# GENERATED from protocol/catalog.toml by `python -m protocol.codegen`: do not edit.",
+        "# The payload classes protocol/commands.py makes at import, as type checkers see them.",
+        "from dataclasses import dataclass",
+        "",
+        "from .commands import NodeCommands, Payload",
+    ]
+    for key, node in cat.nodes.items():
+        out += ["", f"class _{camel(key)}Commands(NodeCommands):", f'    """{node.title}."""', ""]
+        for c in node.commands:
+            out += _stub_class(camel(c.name), c.request, f"{c.cmd!r} {c.name} request")
+            out.append("")
+            if c.has_reply:
+                out += _stub_class(camel(c.name) + "Reply", c.reply, f"{c.cmd!r} {c.name} reply")
+                out.append("")
+        out.pop()
+    out += ["", ""]
+    out += [f"{key}: _{camel(key)}Commands" for key in cat.nodes]
+    out += ["", "__all__ = [" + ", ".join(f'"{k}"' for k in cat.nodes) + "]"]
+    return "\n".join(out) + "\n"
+
+
 def outputs(cat: Catalog) -> dict[Path, str]:
     """Every generated file and the text it must hold."""
     return {
         C_HEADER: c_header(cat),
         DOCS: docs_page(cat, DOCS.read_text(encoding="utf-8")),
+        STUB: payload_stub(cat),
+        wireshark.LUA_PATH: wireshark.generate(cat),
     }
 
 

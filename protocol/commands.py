@@ -13,7 +13,7 @@ from __future__ import annotations
 import keyword
 from collections.abc import Iterator
 from dataclasses import make_dataclass
-from typing import ClassVar
+from typing import ClassVar, Self
 
 from . import fields as codec
 from .catalog import Catalog, CatalogError, Command, Field, Node, default, payload_length
@@ -100,7 +100,7 @@ class Payload:
         return self.packet(id).encode()
 
     @classmethod
-    def from_values(cls, values: dict[str, object]) -> Payload:
+    def from_values(cls, values: dict[str, object]) -> Self:
         """Build from a name -> value mapping; PayloadError names missing or unknown fields."""
         names = [f.name for f in cls.FIELDS]
         listing = ", ".join(f"{f.name} ({codec.describe(f)})" for f in cls.FIELDS) or "none"
@@ -117,7 +117,7 @@ class Payload:
         return cls(**values)
 
     @classmethod
-    def from_data(cls, data: bytes | bytearray | memoryview) -> Payload:
+    def from_data(cls, data: bytes | bytearray | memoryview) -> Self:
         """Decode Data bytes; PayloadError if their length or a value does not fit."""
         data = bytes(data)
         where = cls.where()
@@ -133,7 +133,7 @@ class Payload:
         return cls(**values)
 
     @classmethod
-    def from_packet(cls, pkt: Packet) -> Payload:
+    def from_packet(cls, pkt: Packet) -> Self:
         """Decode a packet's payload; its Cmd must be this class's command."""
         if pkt.cmd != ord(cls.COMMAND.cmd):
             raise PayloadError(
@@ -210,6 +210,8 @@ def build(cat: Catalog) -> dict[str, NodeCommands]:
 
 
 NODES = build(default())
+# The typed names of the two nodes are in protocol/nodes.py (`from protocol import mc`); these
+# stay for code that imports them from here, but type checkers see their classes only there.
 mc = NODES["mc"]
 supervisor = NODES["supervisor"]
 

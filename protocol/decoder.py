@@ -8,7 +8,7 @@ events (tests prove it) but skips stray bytes with bytes.find and takes whole pa
 from __future__ import annotations
 
 import json
-from typing import NamedTuple
+from typing import Literal, NamedTuple
 
 from .catalog import Catalog, default
 from .packet import Packet, to_byte
@@ -33,7 +33,10 @@ class PacketEvent(NamedTuple):
     data: bytes
     t_us: int | None = None
 
-    event = "packet"
+    @property
+    def event(self) -> Literal["packet"]:
+        """The kind of event, as `decode --json` names it."""
+        return "packet"
 
     def packet(self) -> Packet:
         """The event's packet."""
@@ -56,7 +59,10 @@ class ErrorEvent(NamedTuple):
     name: str
     t_us: int | None = None
 
-    event = "error"
+    @property
+    def event(self) -> Literal["error"]:
+        """The kind of event, as `decode --json` names it."""
+        return "error"
 
     def to_json(self) -> str:
         """The `decode --json` line of this event."""

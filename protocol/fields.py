@@ -12,6 +12,9 @@ from .packet import MAX_DATA, ProtocolError
 
 INT_TYPES = frozenset(INT_RANGES)
 
+# A field's value: an int for the integer types, a str for char and ascii, bytes for bytes.
+Value = int | str | bytes
+
 
 class PayloadError(ProtocolError):
     """A payload value or payload bytes that do not fit the catalogue."""
@@ -43,7 +46,7 @@ def python_type(f: Field) -> type:
     return str
 
 
-def check(f: Field, value: object, where: str, room: int = MAX_DATA) -> object:
+def check(f: Field, value: object, where: str, room: int = MAX_DATA) -> Value:
     """The value, normalised (bytearray -> bytes), if it fits the field; else PayloadError.
 
     `room` is how many bytes a variable-length tail may use.
@@ -52,7 +55,7 @@ def check(f: Field, value: object, where: str, room: int = MAX_DATA) -> object:
     if f.type in INT_TYPES:
         if isinstance(value, bool) or not isinstance(value, int):
             raise PayloadError(f"{bad} is not an integer; expected {describe(f)}", where)
-        lo, hi = f.raw_range
+        lo, hi = f.raw_range or INT_RANGES[f.type]
         if not lo <= value <= hi:
             unit = f" {f.unit}" if f.unit else ""
             raise PayloadError(f"{bad} is out of range; allowed {lo}..{hi}{unit} ({f.type})", where)
@@ -88,16 +91,18 @@ def check(f: Field, value: object, where: str, room: int = MAX_DATA) -> object:
     raise PayloadError(f"field {f.name!r} has the unknown type {f.type!r}", where)
 
 
-def pack(f: Field, value: object) -> bytes:
-    """The wire bytes of an already checked value."""
-    if f.type in INT_TYPES:
+def pack(f: Field, value: Value) -> bytes:
+    """The wire bytes of an already checked value (TypeError if its type is not the field's)."""
+    if f.type in INT_TYPES and isinstance(value, int) and f.size is not None:
         return value.to_bytes(f.size, "big", signed=not f.type.startswith("u"))
-    if f.type in ("char", "ascii"):
+    if f.type in ("char", "ascii") and isinstance(value, str):
         return value.encode("ascii")
-    return bytes(value)
+    if f.type == "bytes" and isinstance(value, bytes):
+        return value
+    raise TypeError(f"field {f.name!r} ({f.type}) cannot hold {value!r}; check() it first")
 
 
-def unpack(f: Field, data: bytes, pos: int) -> tuple[object, int]:
+def unpack(f: Field, data: bytes, pos: int) -> tuple[Value, int]:
     """The raw value of field f at data[pos:] and the position after it (bounds already checked)."""
     size = f.size
     end = len(data) if size is None else pos + size
@@ -110,7 +115,7 @@ def unpack(f: Field, data: bytes, pos: int) -> tuple[object, int]:
     return chunk, end
 
 
-def parse_text(f: Field, text: str, where: str) -> object:
+def parse_text(f: Field, text: str, where: str) -> Value:
     """A field value from command-line text: integers (decimal or 0x hex), one character,
     ASCII text, or hex for bytes."""
     if f.type in INT_TYPES:

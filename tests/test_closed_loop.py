@@ -16,7 +16,7 @@ from hil.scenario import Scenario, run_scenario
 from hil.targets.base import NS_PER_MS
 from hil.targets.motor_controller import NoReply
 from protocol.catalog import default as catalog
-from protocol.commands import mc as cmds
+from protocol.nodes import mc as cmds
 
 STATUS = {s.name: s.code for s in catalog().statuses}
 NEUTRAL = 0.5

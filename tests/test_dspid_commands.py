@@ -6,7 +6,7 @@ from __future__ import annotations
 import pytest
 from dspid_support import MS, DsPid
 
-from protocol.commands import mc as cmds
+from protocol.nodes import mc as cmds
 
 MM_PER_COUNT = 0.005061455  # the Rino wheel, BRIEF 5 (the firmware's default Kvel)
 

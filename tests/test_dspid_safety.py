@@ -6,7 +6,7 @@ from __future__ import annotations
 import pytest
 from dspid_support import HEARTBEAT_LOST_MS, MS, STATUS, DsPid
 
-from protocol.commands import mc as cmds
+from protocol.nodes import mc as cmds
 
 NEUTRAL = 1024  # PDC1 at 50 %: locked anti-phase, no drive
 LIMIT_MA = 2500  # firmware/dspid/current.h

@@ -11,7 +11,7 @@ from hil.engine.process import SimLinkError
 from hil.targets.base import NS_PER_MS, TargetError
 from hil.targets.rig import RigTimeout
 from protocol.catalog import default as catalog
-from protocol.commands import mc as cmds
+from protocol.nodes import mc as cmds
 
 STATUS = {s.name: s.code for s in catalog().statuses}
 

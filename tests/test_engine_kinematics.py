@@ -19,7 +19,7 @@ from hil.engine.process import EngineProcess, SimLinkError
 from hil.engine.session import BenchSession
 from hil.targets import make_target
 from hil.targets.rig import Rig
-from protocol.commands import mc as cmds
+from protocol.nodes import mc as cmds
 
 pytestmark = pytest.mark.needs("bench", "plant")
 

@@ -19,8 +19,8 @@ from hil.targets.base import (
 )
 from hil.targets.rig import Rig
 from hil.targets.serial_board import SerialBoardTarget
-from protocol.commands import mc as cmds
 from protocol.decoder import Decoder, PacketEvent
+from protocol.nodes import mc as cmds
 
 
 class BoardOnSocket:

@@ -34,8 +34,8 @@ from hil.targets.base import (
 from hil.targets.observer import RigObserver
 from hil.targets.rig import Rig
 from hil.targets.rig_report import BACKGROUND_LINES, failure_report
-from protocol.commands import mc as cmds
 from protocol.decoder import Decoder, PacketEvent
+from protocol.nodes import mc as cmds
 
 BYTE_NS = 10 * 1_000_000_000 // 57600
 

@@ -25,8 +25,8 @@ from hil.targets.base import NS_PER_MS, PinLevel, StepInputs, StepOutputs, WireB
 from hil.targets.observer import Observers
 from protocol.catalog import default as default_catalog
 from protocol.commands import decode_payload
-from protocol.commands import mc as mc_payloads
 from protocol.decoder import Decoder, ErrorEvent, PacketEvent
+from protocol.nodes import mc as mc_payloads
 from protocol.packet import Packet, byte_repr
 
 _CAT = default_catalog()

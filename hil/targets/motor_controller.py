@@ -14,7 +14,7 @@ from typing import TYPE_CHECKING
 from hil.emulators.supervisor_bus import McLine, Transaction
 from hil.targets.base import DEBUG_VARS, PIN_EVENTS, PLANT, PWM, CapabilityMissing
 from protocol.commands import Payload
-from protocol.commands import mc as cmds
+from protocol.nodes import mc as cmds
 
 if TYPE_CHECKING:
     from hil.emulators.plant_feed import PlantFeed
