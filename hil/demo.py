@@ -37,7 +37,7 @@ from hil.targets.base import NS_PER_MS, PLANT
 from hil.targets.capture_observer import CaptureObserver
 from hil.targets.observer import RigObserver
 from hil.targets.rig import Rig
-from protocol.commands import reply_class
+from protocol import supervisor
 
 DEFAULT_OUT = Path("out/demo")
 
@@ -342,7 +342,8 @@ def _square_run(bench: Bench, side_mm: int, rec: Recorder | None, progress: bool
             distance_mm=0.5 * (truth.s_left_mm + truth.s_right_mm), grid=grid,
             shift=_map_shift(robot),
             path_true=[(p.x_mm, p.y_mm) for p in robot.poses],
-            path_odo=[(float(r.x), float(r.y)) for r in robot.mean_stream()])
+            path_odo=[(float(r.x), float(r.y))
+                      for r in map(supervisor.ReadMeanReply.of, robot.mean_stream())])
     finally:
         robot.close()
         if capture is not None:
@@ -352,7 +353,7 @@ def _square_run(bench: Bench, side_mm: int, rec: Recorder | None, progress: bool
 
 def _map_shift(robot: RobotDriver) -> tuple[int, int] | None:
     """(x_shift, y_shift) of the last `$` reply: where the field starts in the wrapped map."""
-    cls = reply_class("supervisor", "read_map_row")
+    cls = supervisor.ReadMapRowReply
     rows = [p for p in robot.packets("$") if len(p.data) == cls.LENGTH]
     if not rows:
         return None

@@ -38,6 +38,7 @@ from hil.targets.base import CAPABILITY_HELP, VIRTUAL_TIME, CapabilityMissing, T
 from hil.targets.buffer_observer import BufferObserver
 from hil.targets.rig import Rig
 from hil.targets.rig_report import failure_report
+from protocol import BAUD
 
 VERDICT_DETAIL_CHARS = 2000  # of the failure's message, in the capture's /verdict
 
@@ -65,7 +66,7 @@ def pytest_addoption(parser: pytest.Parser) -> None:
         default="sim",
         help="target to run on: sim (default), pty-sim, a pyserial URL or a device path",
     )
-    group.addoption("--hil-baud", type=int, default=57600, help="baud rate of a serial target")
+    group.addoption("--hil-baud", type=int, default=BAUD, help="baud rate of a serial target")
     group.addoption(
         "--hil-bench",
         default=None,
@@ -309,6 +310,8 @@ def _write_capture(item: pytest.Item, report: pytest.TestReport, call: pytest.Ca
     """Write one rig's recording; the path, or why it was not written."""
     rig = used.rig
     detail = call.excinfo.exconly() if call.excinfo is not None else report.longreprtext
+    if used.recording is None:
+        return "the rig was not recorded"
     try:
         return used.recording.write_mcap(
             path,

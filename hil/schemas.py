@@ -51,59 +51,59 @@ class _Step(Struct, tag_field="do", forbid_unknown_fields=True, kw_only=True, fr
     """One [[step]] of a scenario; `do` (the keyword) selects the subclass."""
 
 
-class SetSpeed(_Step, tag="set_speed"):
+class SetSpeed(_Step, tag="set_speed", frozen=True):
     speed: Speed
     mc: Mc = 1
 
 
-class BroadcastSpeed(_Step, tag="broadcast_speed"):
+class BroadcastSpeed(_Step, tag="broadcast_speed", frozen=True):
     speed: Speed
 
 
-class Wait(_Step, tag="wait"):
+class Wait(_Step, tag="wait", frozen=True):
     ms: Ms
 
 
-class Mark(_Step, tag="mark"):
+class Mark(_Step, tag="mark", frozen=True):
     name: Name
 
 
-class Halt(_Step, tag="halt"):
+class Halt(_Step, tag="halt", frozen=True):
     mc: Mc = 1
 
 
-class SetGains(_Step, tag="set_gains"):
+class SetGains(_Step, tag="set_gains", frozen=True):
     kp: Gain
     ki: Gain
     kd: Gain
     mc: Mc = 1
 
 
-class LoadStep(_Step, tag="load_step"):
+class LoadStep(_Step, tag="load_step", frozen=True):
     ohms: Ohms | Literal["open"]
     mc: Mc | None = None  # None: every controller's plant
 
 
-class HeartbeatStop(_Step, tag="heartbeat_stop"):
+class HeartbeatStop(_Step, tag="heartbeat_stop", frozen=True):
     pass
 
 
-class HeartbeatResume(_Step, tag="heartbeat_resume"):
+class HeartbeatResume(_Step, tag="heartbeat_resume", frozen=True):
     pass
 
 
-class EncoderGlitch(_Step, tag="encoder_glitch"):
+class EncoderGlitch(_Step, tag="encoder_glitch", frozen=True):
     counts: Counts
     mc: Mc = 1
 
 
-class EncoderLose(_Step, tag="encoder_lose"):
+class EncoderLose(_Step, tag="encoder_lose", frozen=True):
     channel: Literal["A", "B"]
     ms: Ms | None = None  # None: for the rest of the run
     mc: Mc = 1
 
 
-class ExpectStep(_Step, tag="expect_step", rename={"from_": "from"}):
+class ExpectStep(_Step, tag="expect_step", rename={"from_": "from"}, frozen=True):
     mark: Name
     to: Speed
     from_: Speed | None = None  # None: the mean speed of the 200 ms before the mark
@@ -121,29 +121,29 @@ class ExpectStep(_Step, tag="expect_step", rename={"from_": "from"}):
         return "rise" if self.to > self.from_ else "fall"
 
 
-class ExpectRampAsymmetry(_Step, tag="expect_ramp_asymmetry"):
+class ExpectRampAsymmetry(_Step, tag="expect_ramp_asymmetry", frozen=True):
     rise: Name = "rise"
     fall: Name = "fall"
 
 
-class ExpectSpeed(_Step, tag="expect_speed"):
+class ExpectSpeed(_Step, tag="expect_speed", frozen=True):
     speed: Speed
     ms: Ms = 200
     limit: Name = "speed_error"
     mc: Mc = 1
 
 
-class ExpectSpeedDip(_Step, tag="expect_speed_dip"):
+class ExpectSpeedDip(_Step, tag="expect_speed_dip", frozen=True):
     mark: Name
     mc: Mc = 1
 
 
-class ExpectStatus(_Step, tag="expect_status"):
+class ExpectStatus(_Step, tag="expect_status", frozen=True):
     value: Status
     mc: Mc = 1
 
 
-class ExpectNoContention(_Step, tag="expect_no_contention"):
+class ExpectNoContention(_Step, tag="expect_no_contention", frozen=True):
     pass
 
 
@@ -153,7 +153,7 @@ Step = (
     | ExpectSpeed | ExpectSpeedDip | ExpectStatus | ExpectNoContention
 )
 STEP_TYPES: dict[str, type[_Step]] = {
-    t.__struct_config__.tag: t for t in Step.__args__  # type: ignore[attr-defined]
+    t.__struct_config__.tag: t for t in Step.__args__
 }
 
 

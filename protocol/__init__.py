@@ -8,12 +8,32 @@ from .commands import (
     reply_class,
     request_class,
 )
+from .constants import (
+    BAUD,
+    BITS_PER_BYTE,
+    BYTE_NS,
+    FCY_HZ,
+    HEARTBEAT_LOST_MS,
+    HEARTBEAT_PERIOD_US,
+    RX_TIMEOUT_TICKS,
+    TICK_US,
+    XTAL_HZ,
+)
 from .decoder import Decoder, ErrorEvent, Event, PacketEvent, ReferenceDecoder, event_from_json
 from .fields import PayloadError
 from .nodes import mc, supervisor
 from .packet import MAX_DATA, Packet, ProtocolError, to_byte
 
 __all__ = [
+    "BAUD",
+    "BITS_PER_BYTE",
+    "BYTE_NS",
+    "FCY_HZ",
+    "HEARTBEAT_LOST_MS",
+    "HEARTBEAT_PERIOD_US",
+    "RX_TIMEOUT_TICKS",
+    "TICK_US",
+    "XTAL_HZ",
     "MAX_DATA",
     "NODES",
     "Decoder",

@@ -100,6 +100,13 @@ class Payload:
         return self.packet(id).encode()
 
     @classmethod
+    def of(cls, payload: Payload) -> Self:
+        """`payload` as this class (typed); PayloadError if it is another command's payload."""
+        if not isinstance(payload, cls):
+            raise PayloadError(f"expected this payload, got {payload!r}", cls.where())
+        return payload
+
+    @classmethod
     def from_values(cls, values: dict[str, object]) -> Self:
         """Build from a name -> value mapping; PayloadError names missing or unknown fields."""
         names = [f.name for f in cls.FIELDS]

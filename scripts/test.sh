@@ -15,6 +15,9 @@ $py -m protocol.codegen --check
 echo "== ruff"
 .venv/bin/ruff check protocol hil tests bench fixtures
 
+echo "== mypy"
+.venv/bin/mypy
+
 echo "== C unit tests (host, -Wall -Wextra -Werror)"
 make -s -C firmware test -j"$(nproc)"
 

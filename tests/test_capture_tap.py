@@ -28,6 +28,7 @@ from mcap_support import file_order_problems
 from hil.capture import reading, run_data
 from hil.capture.pcap_export import export
 from hil.engine.process import engine_program, node_object
+from protocol import BAUD
 from protocol.catalog import default as catalog
 from protocol.decoder import Decoder, PacketEvent
 from protocol.packet import Packet
@@ -190,7 +191,7 @@ class PyserialClient:
     """The usual client: pyserial on the pty (it sets raw mode itself)."""
 
     def __init__(self, path: str) -> None:
-        self.port = serial.Serial(path, 57600, timeout=0.05)
+        self.port = serial.Serial(path, BAUD, timeout=0.05)
 
     def write(self, data: bytes) -> None:
         self.port.write(data)

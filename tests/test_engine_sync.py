@@ -12,9 +12,10 @@ from hil.engine.bench import Bench, BenchError
 from hil.engine.session import BenchSession
 from hil.targets import make_target
 from hil.targets.rig import Rig
+from protocol import BYTE_NS
 
 MS = 1_000_000
-FRAME_NS = 173_611  # 10 bits at 57600 baud (a cycle's rounding may add 1 ns)
+FRAME_NS = int(BYTE_NS)  # 10 bits at the catalogue's baud (a cycle's rounding may add 1 ns)
 
 
 def _ping_pong(quantum_ns: int, timing: str = "zero") -> list[tuple[int, int, int, int]]:

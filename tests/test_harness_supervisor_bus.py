@@ -34,10 +34,11 @@ from hil.targets.base import (
 from hil.targets.observer import RigObserver
 from hil.targets.rig import Rig
 from hil.targets.rig_report import BACKGROUND_LINES, failure_report
+from protocol import BYTE_NS as PROTOCOL_BYTE_NS
 from protocol.decoder import Decoder, PacketEvent
 from protocol.nodes import mc as cmds
 
-BYTE_NS = 10 * 1_000_000_000 // 57600
+BYTE_NS = int(PROTOCOL_BYTE_NS)
 
 
 class ModelMc:

@@ -19,6 +19,7 @@ from hil.engine.bench import Bench, BenchError
 from hil.engine.process import EngineProcess, SimLinkError
 from hil.report import Limits
 from hil.robot.driver import MOTORS_RUN, RobotDriver, RobotError
+from protocol import BAUD, HEARTBEAT_LOST_MS
 
 LIMITS = Limits.load()["robot"]
 BENCH = "robot_emulated"
@@ -252,13 +253,14 @@ def test_the_engine_refuses_emulators_it_cannot_wire():
     eng = EngineProcess.spawn()
     try:
         eng.add_node("odo", "dsodo")
-        params = dict(start_id=ord("9"), wait_for_cs=True, hb_lost_ms=5, latency_ns=20_000,
-                      accel_mm_s2=1000.0, decel_mm_s2=2500.0, mm_per_count=MM_PER_COUNT,
-                      wheel_diameter_mm=58.0, current_offset_ma=0.0, current_ma_per_mm_s=1.0)
-        eng.queue(link.bus(57600, link.HOST_MASTER, 1, []))
+        params = dict(start_id=ord("9"), wait_for_cs=True, hb_lost_ms=HEARTBEAT_LOST_MS,
+                      latency_ns=20_000, accel_mm_s2=1000.0, decel_mm_s2=2500.0,
+                      mm_per_count=MM_PER_COUNT, wheel_diameter_mm=58.0, current_offset_ma=0.0,
+                      current_ma_per_mm_s=1.0)
+        eng.queue(link.bus(BAUD, link.HOST_MASTER, 1, []))
         with pytest.raises(SimLinkError, match="master is a node"):
             _answer(eng, link.mcemu(0, "mc1", **params))
-        eng.queue(link.bus(57600, 0, 1, []))
+        eng.queue(link.bus(BAUD, 0, 1, []))
         with pytest.raises(SimLinkError, match="must be positive"):
             _answer(eng, link.mcemu(1, "mc1", **{**params, "accel_mm_s2": 0.0}))
         _answer(eng, link.mcemu(1, "mc1", **params))

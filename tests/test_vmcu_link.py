@@ -6,8 +6,9 @@ import pytest
 
 from hil.engine import link as engine_link
 from hil.sim import PinChange, PwmChange, SimLinkError, SimMcu, UartTx, link
+from protocol import BYTE_NS
 
-FRAME_NS = 173_611  # 10 bits at 57600 baud
+FRAME_NS = int(BYTE_NS)  # 10 bits at the catalogue's baud, whole ns
 
 
 @pytest.fixture

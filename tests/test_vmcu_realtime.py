@@ -9,6 +9,8 @@ import sys
 
 import serial
 
+from protocol import BAUD
+
 
 def test_pty_mode_prints_its_pty_then_echoes_through_it():
     proc = subprocess.Popen([sys.executable, "-m", "hil.cli", "sim", "probe", "--realtime",
@@ -17,7 +19,7 @@ def test_pty_mode_prints_its_pty_then_echoes_through_it():
         ready, _, _ = select.select([proc.stdout], [], [], 20)
         assert ready, "no first line from the real-time sim"
         first = json.loads(proc.stdout.readline())
-        port = serial.Serial(first["pty"], 57600, timeout=10)
+        port = serial.Serial(first["pty"], BAUD, timeout=10)
         port.write(b"ping")
         assert port.read(4) == b"ping"
         port.close()

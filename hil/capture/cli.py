@@ -20,6 +20,7 @@ from pathlib import Path
 
 from hil.capture.packet_fields import DIRECTIONS
 from hil.cli_types import positive_int
+from protocol import BAUD
 
 EXIT_USAGE = 2
 EXIT_PORT_GONE = 3  # `hil tap`: the port failed during the run (docs/user-guide.md, "Exit codes")
@@ -455,7 +456,7 @@ def add_parser(subparsers) -> None:
         metavar="URL",
         help="/dev/ttyUSB0, socket://127.0.0.1:PORT, loop://",
     )
-    cap.add_argument("--baud", type=positive_int, default=57600, help="line rate (default 57600)")
+    cap.add_argument("--baud", type=positive_int, default=BAUD, help=f"line rate (default {BAUD})")
     cap.add_argument("-o", "--output", metavar="RUN.mcap")
     cap.add_argument(
         "--direction",
@@ -496,8 +497,8 @@ def add_parser(subparsers) -> None:
     )
     tap.add_argument("--port", required=True, metavar="URL",
                      help="the real port: /dev/ttyUSB0, socket://127.0.0.1:PORT, loop://")
-    tap.add_argument("--baud", type=positive_int, default=57600,
-                     help="the real port's line rate (default 57600; the pty has none)")
+    tap.add_argument("--baud", type=positive_int, default=BAUD,
+                     help=f"the real port's line rate (default {BAUD}; the pty has none)")
     tap.add_argument("-o", "--output", metavar="RUN.mcap", required=True)
     tap.add_argument("--link", metavar="PATH",
                      help="also name the pty PATH (a symbolic link, removed at the end; an old "

@@ -229,8 +229,9 @@ class Recorder:
         if t_us is None:
             return
         events = s.decoder.advance(t_us)
+        t0 = s.t0 or 0  # _decoder_time set it
         for ev in events:
-            self._events(s, s.t0 + ev.t_us * 1000, (ev,))
+            self._events(s, t0 + (t_us if ev.t_us is None else ev.t_us) * 1000, (ev,))
 
     def _decoder_time(self, s: _Stream, t_ns: int) -> int | None:
         if not s.timeouts:
@@ -336,7 +337,8 @@ class Recorder:
         measurement; "odometry": what the robot believes), on /robot/pose/<source> with a
         "source" field, so one capture holds both.
         """
-        obj = {"x_mm": float(x_mm), "y_mm": float(y_mm), "theta_deg": float(theta_deg)}
+        obj: dict[str, float | str] = {
+            "x_mm": float(x_mm), "y_mm": float(y_mm), "theta_deg": float(theta_deg)}
         topic = "/robot/pose"
         if source is not None:
             if not source or "/" in source:

@@ -46,7 +46,7 @@ import numpy as np
 
 from hil.capture.recorder import Recorder
 from hil.engine import link
-from protocol.commands import reply_class
+from protocol import supervisor
 from protocol.decoder import Decoder, PacketEvent
 
 TELEMETRY_BUS = "telemetry"
@@ -83,8 +83,8 @@ def _records(out: link.Outputs, kind: int, layout: tuple[str, np.dtype]) -> np.n
     return np.frombuffer(out.raw(kind), dtype=dtype)
 
 
-_MEAN = reply_class("supervisor", "read_mean")
-_MAP_ROW = reply_class("supervisor", "read_map_row")
+_MEAN = supervisor.ReadMeanReply
+_MAP_ROW = supervisor.ReadMapRowReply
 
 
 class RobotCapture:
@@ -237,8 +237,8 @@ class RobotCapture:
             theta = r.theta / 10.0
             self.recorder.pose(t_ns, r.x, r.y, theta, source="odometry")
         elif ev.cmd == ord("$") and len(ev.data) == _MAP_ROW.LENGTH:
-            r = _MAP_ROW.from_data(ev.data)
-            self.map_shift = (int(r.x_shift), int(r.y_shift))
+            row = _MAP_ROW.from_data(ev.data)
+            self.map_shift = (int(row.x_shift), int(row.y_shift))
 
     # ------------------------------------------------------------------ pins, poses
 

@@ -44,7 +44,7 @@ def open_port(url: str, baud: int) -> serial.SerialBase:
         # pyserial's socket open() reads and drops what the peer has sent so far; for a capture
         # those bytes are the start of the recording. (A tty open flushes only the kernel's
         # input from before the open, which no capture could have seen anyway.)
-        port.reset_input_buffer = lambda: None
+        port.reset_input_buffer = lambda: None  # type: ignore[method-assign]  # patched on purpose
         try:
             port.open()
         finally:
@@ -156,11 +156,13 @@ class SerialCapture:
     def pump(self) -> int:
         """Move queued chunks into the recorder (call from one thread); returns bytes moved."""
         n = 0
-        q = self._q
+        q, rec = self._q, self.recorder
+        if rec is None:
+            raise RuntimeError("pump() before attach(): the capture has no recorder to write to")
         while q:
             i, t, data = q.popleft()
             spec = self.specs[i]
-            self.recorder.raw(spec.bus, spec.direction, t, data)
+            rec.raw(spec.bus, spec.direction, t, data)
             n += len(data)
         return n
 

@@ -17,10 +17,11 @@ import struct
 from pathlib import Path
 
 from hil.capture.recorder import Recorder
+from protocol import BYTE_NS as PROTOCOL_BYTE_NS
 from protocol.catalog import default as catalog
 
 NS = 1_000_000_000
-BYTE_NS = 10 * NS // 57600  # one 8N1 character at 57600 baud
+BYTE_NS = int(PROTOCOL_BYTE_NS)  # one 8N1 character at the catalogue's baud, whole ns
 MM_PER_COUNT = 0.005061455
 AXLE_MM = 185.2
 

@@ -154,6 +154,8 @@ class Tap:
         """Move what the relays read into the recorder (one thread only); returns bytes moved."""
         n = 0
         q, rec = self._q, self.recorder
+        if rec is None:
+            raise RuntimeError("pump() before attach(): the tap has no recorder to write to")
         while q:
             kind, t, item = q.popleft()
             if kind == "log":
@@ -247,7 +249,7 @@ class Tap:
         while not stop.is_set():
             if fd is not None:
                 # Wake for the port's bytes, or for room in the pty when some wait for it.
-                readable = select.select([fd], [master] if pending else [], [], 0.1)[0]
+                readable = bool(select.select([fd], [master] if pending else [], [], 0.1)[0])
             else:
                 stop.wait(0.001)
                 readable = True

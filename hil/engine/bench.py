@@ -38,6 +38,7 @@ from dataclasses import dataclass, field, fields, replace
 from pathlib import Path
 
 from hil import fixtures
+from protocol import HEARTBEAT_LOST_MS
 from protocol.catalog import default as default_catalog
 
 BENCHES_DIR = fixtures.directory("benches")
@@ -160,7 +161,7 @@ class McEmuSpec:
     wheel_diameter_mm: float = 58.0  # nominal: must agree with the robot file's
     current_offset_ma: float = 0.0  # reported current = offset + per_mm_s x |speed|
     current_ma_per_mm_s: float = 1.0
-    heartbeat_lost_ms: int = 5  # PROTO_HEARTBEAT_LOST_MS; 0: no watchdog
+    heartbeat_lost_ms: int = HEARTBEAT_LOST_MS  # the catalogue's; 0: no watchdog
 
     def check(self, where: str) -> None:
         """Every value in its range; BenchError names the first that is not."""

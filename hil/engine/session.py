@@ -37,8 +37,9 @@ from hil.engine.process import (
 from hil.plant import PlantParams
 from hil.sim import link as v1
 from hil.sim.link import Hello, PinChange, PwmChange, Trap, UartTx
+from protocol import BAUD
 
-DEFAULT_BAUD = 57600
+DEFAULT_BAUD = BAUD
 STATE_NAMES = v1.PIN_STATES
 
 

@@ -84,7 +84,7 @@ def _reply_counts(raw: bytes) -> tuple[int, int]:
 
 def run_counts(case: ArrivalCase) -> ArrivalResult:
     """Run one counts-conservation campaign on a dsPID node (timed mode, this stretch)."""
-    poll = Packet(STARTUP_ID, "P").encode()
+    poll = Packet(ord(STARTUP_ID), ord("P")).encode()
     poll_ns = round(len(poll) * FRAME_NS)
     with SimMcu.start(case.firmware, "--timing", "timed") as m:
         cycle_ns = 1e9 / m.hello.fcy_hz  # one instruction cycle of this node

@@ -85,7 +85,7 @@ def _replay(args, cfg: Config) -> int:
     if out.invalid:
         print(f"{rep.path.name}: cannot be replayed: {out.invalid}")
         return 2
-    fails = out.verdict.failures
+    fails = out.verdict.failures if out.verdict is not None else []
     for f in fails:
         print(f"{rep.path.name}: {f.check}: {f.detail}")
     if not fails:

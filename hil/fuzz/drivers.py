@@ -25,7 +25,7 @@ from hil.fuzz.packets import PacketFactory
 from hil.fuzz.schedule import Segment
 from hil.sim import link as v1
 from hil.targets.base import TargetError
-from protocol import Decoder, PacketEvent
+from protocol import BAUD, Decoder, PacketEvent
 
 HEARTBEAT_WIDTH_NS = 20 * US
 HEARTBEAT_PHASE_NS = 500 * US  # pulses at 0.5 ms + k ms: away from the case boundaries
@@ -227,7 +227,7 @@ class SerialDriver:
 
     kind = "serial"
 
-    def __init__(self, url: str, node_id: int = ord("1"), baud: int = 57600) -> None:
+    def __init__(self, url: str, node_id: int = ord("1"), baud: int = BAUD) -> None:
         from hil.targets.serial_board import SerialBoardTarget
 
         self.url = url

@@ -115,10 +115,10 @@ class QueueOverflow(Fault):
         while len(raw) < n:
             raw += ctx.factory.request(rng, ctx.target_id(rng), rng.choice(
                 ctx.factory.without_status_read))
-        raw = bytes(raw[:n])
+        data = bytes(raw[:n])
         done = int(EDGE_NS + n * ctx.line.byte_ns)
         t1 = done + EDGE_NS + rng.randrange(0, 2 * MS)
-        acts: list[Action] = [StallMain(0, t1), Send(EDGE_NS, raw)]
+        acts: list[Action] = [StallMain(0, t1), Send(EDGE_NS, data)]
         if rng.random() < 0.5:
             s, _ = valid_traffic(rng, ctx, t1 + EDGE_NS, 1, read_status=False)
             acts += s

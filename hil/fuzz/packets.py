@@ -56,6 +56,7 @@ class PacketFactory:
         for f in command.request:
             if f.type in INT_RANGES:
                 size = f.size
+                assert size is not None  # the integer types have a fixed size
                 v = self.int_value(rng, f, wild)
                 out += v.to_bytes(size, "big", signed=f.type.startswith("int"))
             elif f.type == "char":
@@ -98,6 +99,7 @@ class PacketFactory:
         """A known fixed-length command with another data length (layer 4: -9)."""
         c = rng.choice(self.fixed_request)
         want = c.request_length
+        assert want is not None  # fixed_request holds only fixed-length commands
         choices = [n for n in (want - 1, want + 1, 0, 1, MAX_DATA, rng.randint(0, MAX_DATA))
                    if 0 <= n <= MAX_DATA and n != want]
         n = rng.choice(choices)

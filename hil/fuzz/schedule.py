@@ -15,7 +15,7 @@ from __future__ import annotations
 import random
 from dataclasses import dataclass, field
 
-from hil.fuzz.case import INJECT, PROBE, READ, Case, HoldRx, Send, StallMain
+from hil.fuzz.case import INJECT, PROBE, READ, Action, Case, HoldRx, Send, StallMain
 from hil.fuzz.fault import US, Fault, GenContext
 from hil.fuzz.model import Ambiguous, CaseExpectation, FirmwareModel
 
@@ -69,7 +69,7 @@ def place(model: FirmwareModel, ctx: GenContext, case: Case, start_ns: int) -> C
         exp = model.apply(start_ns, inject)
         read_t = exp.quiet_ns - start_ns + READ_GAP_NS
         probes = [a for a in case.actions if isinstance(a, Send) and a.role != INJECT]
-        timed = [Send(read_t, a.data, a.flags, a.role) for a in probes]
+        timed: list[Action] = [Send(read_t, a.data, a.flags, a.role) for a in probes]
         model.apply(start_ns, timed, out=exp)
     except Ambiguous:
         model.restore(cp)

@@ -107,7 +107,10 @@ class RobotDriver:
                         self.errors.append((b.done_ns, ev))
         for node, kind, payload in out.node_frames:
             if node == i and kind == v1.I2C_EVENT:
-                self.i2c_events.append(v1.decode(kind, payload))
+                i2c = v1.decode(kind, payload)
+                if not isinstance(i2c, v1.I2cEvent):
+                    raise RobotError(f"an I2C_EVENT frame decoded as {i2c!r}")
+                self.i2c_events.append(i2c)
         for listener in self._output_listeners:
             listener(out)
 
@@ -210,13 +213,13 @@ class RobotDriver:
 
     def status(self) -> int:
         """The supervisor's latched status (`e`, then cleared)."""
-        return self.ask("read_status").status
+        return supervisor.ReadStatusReply.of(self.ask("read_status")).status
 
     # ------------------------------------------------------------------ the robot
 
     def pose(self) -> tuple[float, float, float]:
         """Where dsODO believes it is: x, y (mm), heading (degrees), from `A`."""
-        r = self.ask("read_mean")
+        r = supervisor.ReadMeanReply.of(self.ask("read_mean"))
         return float(r.x), float(r.y), r.theta / 10.0
 
     def truth(self) -> tuple[float, float, float]:
@@ -250,7 +253,7 @@ class RobotDriver:
         """The 50 x 50 field map as dsODO holds it ([y, x] cell values, `$` row by row)."""
         grid = np.zeros((50, 50), dtype=np.uint8)
         for row in range(50):
-            r = self.ask("read_map_row", row=row)
+            r = supervisor.ReadMapRowReply.of(self.ask("read_map_row", row=row))
             cells = np.frombuffer(r.cells, dtype=np.uint8)
             grid[row, 0::2] = cells & 0x0F
             grid[row, 1::2] = cells >> 4

@@ -19,6 +19,7 @@ from hil.engine.bench import Bench, BenchError, RobotParams
 from hil.plant import PlantParams
 from hil.robot.driver import MS, OP_EQ, SEQ_DONE, RobotDriver, RobotError, Step
 from hil.robot.umbmark import Geometry, RunResult, UmbmarkResult, analyse
+from protocol import supervisor
 
 DIRECTIONS = ("cw", "ccw")
 SIDE_MM = 4000
@@ -129,7 +130,8 @@ def run_square(campaign: Campaign, direction: str, index: int, phase: int,
                              f"{square_timeout_ms(campaign.side_mm):.0f} ms")
         x_odo, y_odo, _ = robot.pose()
         x_true, y_true, _ = robot.truth()
-        path_odo = [(float(p.x), float(p.y)) for p in robot.mean_stream()]
+        path_odo = [(float(p.x), float(p.y))
+                    for p in map(supervisor.ReadMeanReply.of, robot.mean_stream())]
         path_true = [(p.x_mm, p.y_mm) for p in robot.poses[::10]]
     return RunResult(direction, index, x_true - x_odo, y_true - y_odo, path_true, path_odo)
 

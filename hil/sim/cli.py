@@ -161,6 +161,7 @@ def _realtime(session: BenchSession, pty: bool) -> int:
         raise KeyboardInterrupt
 
     signal.signal(signal.SIGTERM, stop)
+    assert eng.proc.stdout is not None  # the engine is started with stdout=PIPE
     fd = eng.proc.stdout.fileno()
     pending = bytes(eng._buf)
     eng._buf.clear()

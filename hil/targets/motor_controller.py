@@ -92,16 +92,16 @@ class MotorController:
 
     def read_counts(self) -> int:
         """`P`: encoder counts since the last P or A (then reset)."""
-        counts = self.ask(cmds.ReadCounts()).counts
+        counts = cmds.ReadCountsReply.of(self.ask(cmds.ReadCounts())).counts
         return counts
 
     def read_speed(self) -> int:
         """`V`: measured speed, mm/s."""
-        return self.ask(cmds.ReadSpeed()).speed
+        return cmds.ReadSpeedReply.of(self.ask(cmds.ReadSpeed())).speed
 
     def read_current(self) -> int:
         """`C`: motor current, mA."""
-        return self.ask(cmds.ReadCurrent()).current
+        return cmds.ReadCurrentReply.of(self.ask(cmds.ReadCurrent())).current
 
     def read_all(self) -> Payload:
         """`A`: speed, current and counts (counts then reset)."""
@@ -109,11 +109,11 @@ class MotorController:
 
     def read_status(self) -> int:
         """`e`: the latched status (then cleared)."""
-        return self.ask(cmds.ReadStatus()).status
+        return cmds.ReadStatusReply.of(self.ask(cmds.ReadStatus())).status
 
     def version(self) -> str:
         """`R`: the firmware version string."""
-        return self.ask(cmds.ReadVersion()).version
+        return cmds.ReadVersionReply.of(self.ask(cmds.ReadVersion())).version
 
     # ------------------------------------------------------------------ what the harness sees
 

@@ -116,7 +116,9 @@ class PtySimTarget(SerialBoardTarget):
     def _first_line(self, deadline: float) -> str:
         assert self.proc is not None and self.proc.stdout is not None
         box: list[str] = []
-        reader = threading.Thread(target=lambda: box.append(self.proc.stdout.readline()))
+        stdout = self.proc.stdout if self.proc is not None else None
+        assert stdout is not None  # the engine is started with stdout=PIPE
+        reader = threading.Thread(target=lambda: box.append(stdout.readline()))
         reader.daemon = True
         reader.start()
         reader.join(max(0.0, deadline - time.monotonic()))

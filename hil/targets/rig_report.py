@@ -29,7 +29,7 @@ def request_lines(tr: Transaction, sent_at: int | None = None) -> list[str]:
     if tr.sent_ns is None:
         return [f"{_NO_TIME}  tx  {text}  (queued, not sent when the test ended)"]
     lines = [TrafficRecord(tr.sent_ns if sent_at is None else sent_at, "tx", text).format()]
-    if tr.reply_packet is not None:
+    if tr.reply_packet is not None and tr.reply_ns is not None:
         reply = describe_packet(tr.reply_packet, "reply")
         if tr.error:
             reply += f"  ({tr.error})"

@@ -15,6 +15,7 @@ from __future__ import annotations
 import threading
 import time
 from collections import deque
+from typing import cast
 
 import serial
 
@@ -27,8 +28,9 @@ from hil.targets.base import (
     TargetNote,
     TxChunk,
 )
+from protocol import BAUD
 
-DEFAULT_BAUD = 57600
+DEFAULT_BAUD = BAUD
 
 
 class SerialBoardTarget(Target):
@@ -178,7 +180,8 @@ class SerialBoardTarget(Target):
                 time.sleep(self.retry_s)
                 continue
             try:
-                data = port.read(max(1, port.in_waiting))
+                # serial_for_url's ports all have in_waiting; the stubs type them as SerialBase.
+                data = port.read(max(1, cast("serial.Serial", port).in_waiting))
             except (OSError, serial.SerialException, TypeError, AttributeError, ValueError) as e:
                 # TypeError/AttributeError/ValueError: pyserial's handlers on a port that the
                 # writer closed meanwhile (socket None, fd -1)

@@ -1,0 +1,32 @@
+"""The protocol's line and timing constants, read from protocol/catalog.toml (the only place
+they are written). Code that needs the baud rate or a protocol time imports it from here
+(`from protocol import BAUD`); the C side has the same values in firmware/common/proto_catalog.h.
+"""
+
+from __future__ import annotations
+
+from .catalog import default
+
+_K = default().constants
+
+BAUD: int = int(_K["baud"])  # the UART line rate of every dsNavCon link, 8N1
+BITS_PER_BYTE = 10  # 8N1: start bit, 8 data bits, stop bit
+BYTE_NS: float = BITS_PER_BYTE * 1e9 / BAUD  # one character's time on the line
+TICK_US: int = int(_K["tick_us"])  # the receiver's timebase tick
+RX_TIMEOUT_TICKS: int = int(_K["rx_timeout_ticks"])  # inter-byte timeout inside a packet
+HEARTBEAT_PERIOD_US: int = int(_K["heartbeat_period_us"])
+HEARTBEAT_LOST_MS: int = int(_K["heartbeat_lost_ms"])
+FCY_HZ: int = int(_K["fcy_hz"])  # the dsPIC30F instruction clock
+XTAL_HZ: int = int(_K["xtal_hz"])
+
+__all__ = [
+    "BAUD",
+    "BITS_PER_BYTE",
+    "BYTE_NS",
+    "FCY_HZ",
+    "HEARTBEAT_LOST_MS",
+    "HEARTBEAT_PERIOD_US",
+    "RX_TIMEOUT_TICKS",
+    "TICK_US",
+    "XTAL_HZ",
+]
