@@ -13,7 +13,6 @@ from __future__ import annotations
 
 import json
 import math
-import sys
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -27,6 +26,7 @@ from hil.capture.robot_capture import RobotCapture
 from hil.emulators.heartbeat import Heartbeat
 from hil.engine.bench import Bench, RobotParams
 from hil.fuzz import campaign
+from hil.progress import progress_bar
 from hil.report import Limit, Limits, Measurement, Record, render_table
 from hil.robot.driver import RobotDriver, RobotError
 from hil.robot.umbmark import square_error
@@ -90,11 +90,8 @@ def plot_run(rig: Rig, path: Path, title: str) -> Path:
 def _progress(total_ms: int, enabled: bool):
     if not enabled:
         return None, None
-    from tqdm import tqdm
-
-    # disable=None: a bar on a terminal, nothing when stderr is a file or a pipe (CI logs).
-    bar = tqdm(total=total_ms, unit="ms", desc="virtual time", leave=False, file=sys.stderr,
-               disable=None)
+    # enabled=None: a bar on a terminal, nothing when stderr is a file or a pipe (CI logs).
+    bar = progress_bar(total_ms, unit="ms", desc="virtual time", enabled=None)
     return bar, bar.update
 
 

@@ -20,7 +20,7 @@ import math
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
 
-from hil import fixtures
+from hil import fixtures, tables
 
 LIMITS_DIR = fixtures.directory("limits")
 
@@ -172,15 +172,10 @@ def render_table(record: Record) -> str:
     for m in record.measurements:
         value = _fmt(m.value) + (f" {m.unit}" if m.unit else "")
         rows.append((m.name, value, m.limit_text(), "PASS" if m.passed else "FAIL"))
-    widths = [max(len(r[i]) for r in rows) for i in range(4)]
     lines = [f"{record.name}: {'PASS' if record.passed else 'FAIL'}"]
     for k, v in record.meta.items():
         lines.append(f"  {k}: {v}")
-    sep = "  ".join("-" * w for w in widths)
-    for j, r in enumerate(rows):
-        lines.append("  ".join(c.ljust(w) for c, w in zip(r, widths, strict=True)).rstrip())
-        if j == 0:
-            lines.append(sep)
+    lines += tables.render(rows, rule="columns")
     for k, v in record.artifacts.items():
         lines.append(f"  {k}: {v}")
     return "\n".join(lines)

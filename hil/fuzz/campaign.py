@@ -29,6 +29,7 @@ from concurrent.futures import ProcessPoolExecutor, as_completed
 from dataclasses import dataclass, field
 from pathlib import Path
 
+from hil import tables
 from hil.engine.process import die_with_parent
 from hil.fuzz import board_faults, line_faults, packet_faults  # noqa: F401 - register faults
 from hil.fuzz.case import Case
@@ -36,9 +37,9 @@ from hil.fuzz.drivers import TargetDied, make_driver
 from hil.fuzz.fault import REGISTRY, Fault, GenContext
 from hil.fuzz.model import FirmwareModel
 from hil.fuzz.oracle import Failure, Judge, Verdict
-from hil.fuzz.progress import Progress
 from hil.fuzz.reproducer import SAVE_TO, minimise, replay, save
 from hil.fuzz.schedule import Planned, generate, segments
+from hil.progress import progress_bar
 
 DEFAULT_BATCH = 2000
 
@@ -247,7 +248,7 @@ def run(cfg: Config) -> Result:
             f"{k}: {v}" for k, v in skipped.items()))
     t0 = time.monotonic()
     total = BatchResult()
-    progress = Progress(cfg.cases, enabled=cfg.progress)
+    progress = progress_bar(cfg.cases, unit="case", desc="fuzz", enabled=cfg.progress)
     batches = _batches(cfg)
 
     def merge(r: BatchResult) -> None:
@@ -258,7 +259,8 @@ def run(cfg: Config) -> Result:
         total.findings += r.findings
         total.virtual_ns += r.virtual_ns
         total.restarts += r.restarts
-        progress.update(sum(n for n, _ in r.counts.values()), len(total.findings))
+        progress.set_postfix(findings=len(total.findings), refresh=False)
+        progress.update(sum(n for n, _ in r.counts.values()))
 
     if cfg.jobs > 1 and cfg.target == "sim":
         _run_pool(cfg, batches, merge)
@@ -392,8 +394,7 @@ def summary_table(result: Result) -> str:
             rows.append((k, "-", "-", f"skipped: {result.skipped[k]}"))
     n = result.cases
     rows.append(("total", str(n), str(n - result.failed), str(result.failed)))
-    w = [max(len(r[i]) for r in rows[:-1] + [rows[-1]]) for i in range(3)]
-    lines = [f"{r[0]:<{w[0]}}  {r[1]:>{w[1]}}  {r[2]:>{w[2]}}  {r[3]}" for r in rows]
+    lines = tables.render(rows, align="<>>", pad_last=False)
     rate = n / result.wall_s if result.wall_s else 0.0
     lines.append(f"{n} cases in {result.wall_s:.2f} s ({rate:.0f} cases/s), "
                  f"{result.virtual_s:.2f} s of virtual time, {result.restarts} restart(s), "

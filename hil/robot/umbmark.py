@@ -89,6 +89,8 @@ from collections.abc import Iterable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 
+from hil import tables
+
 DIRECTIONS = ("cw", "ccw")
 DEFAULT_SIDE_MM = 4000.0
 DEFAULT_RUNS_PER_DIRECTION = 5
@@ -485,21 +487,9 @@ def report_table(before: UmbmarkResult, after: UmbmarkResult) -> str:
     red = reduction(before, after)
     red_text = "inf" if math.isinf(red) else f"{red:.1f}x"
     rows.append(("reduction E_max,syst", "", "", f"{red_text:>12}"))
-    lines = []
     header = ("quantity", "unit", "before", "after")
-    widths = [max(len(r[i]) for r in [header, *rows]) for i in range(4)]
-    widths[2] = widths[3] = max(widths[2], widths[3])
-
-    def fmt_line(cells: tuple[str, str, str, str]) -> str:
-        return (
-            f"{cells[0]:<{widths[0]}}  {cells[1]:<{widths[1]}}  "
-            f"{cells[2]:>{widths[2]}}  {cells[3]:>{widths[3]}}"
-        )
-
-    lines.append(fmt_line(header))
-    lines.append("-" * len(lines[0]))
-    lines.extend(fmt_line(r) for r in rows)
-    lines.append("-" * len(lines[0]))
+    lines = tables.render([header, *rows], align="<<>>", rule="line", shared=[(2, 3)],
+                          closing_rule=True)
     lines.append(f"side L = {before.side_mm:.0f} mm, method {before.method} / {after.method}")
     geometries = (
         ("odometry, runs before", before.nominal),
