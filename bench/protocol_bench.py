@@ -24,12 +24,12 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
 
-from protocol import Decoder, PacketEvent, ReferenceDecoder, mc  # noqa: E402
+from protocol import BAUD, BITS_PER_BYTE, Decoder, PacketEvent, ReferenceDecoder, mc  # noqa: E402
 from protocol.packet import Packet  # noqa: E402
 
 SEED = 20090225  # Circuit Cellar issue 225, where the article appeared
 CHUNK = 4096  # bytes per feed(), as a serial read would hand them over
-LINE_57600 = 57600 / 10  # B/s: 8N1 is 10 bits per byte
+LINE_57600 = BAUD / BITS_PER_BYTE  # B/s: 8N1 is 10 bits per byte
 LINE_1M = 1_000_000 / 10
 C_BENCH = ROOT / "build" / "host" / "proto_bench"
 

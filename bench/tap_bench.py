@@ -31,6 +31,7 @@ import serial
 ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
 
+from protocol import BAUD  # noqa: E402
 from protocol.packet import Packet  # noqa: E402
 
 # A pty pair; the first line is the slave's path; everything read on the master is echoed.
@@ -50,7 +51,7 @@ while True:
 def round_trips(path: str, request: bytes, reply_len: int, n: int) -> list[float]:
     """n round trips on `path`: write `request`, read `reply_len` bytes; seconds each."""
     times = []
-    with serial.Serial(path, 57600, timeout=2) as port:
+    with serial.Serial(path, BAUD, timeout=2) as port:
         for _ in range(max(3, n // 50)):  # warm up (first opens, page faults)
             port.write(request)
             port.read(reply_len)
@@ -66,7 +67,7 @@ def round_trips(path: str, request: bytes, reply_len: int, n: int) -> list[float
 
 def first_reply_length(path: str, request: bytes) -> int:
     """Ask until the board answers (it boots first); the length of its whole reply."""
-    with serial.Serial(path, 57600, timeout=0.5) as port:
+    with serial.Serial(path, BAUD, timeout=0.5) as port:
         deadline = time.monotonic() + 30
         while time.monotonic() < deadline:
             port.write(request)

@@ -7,9 +7,10 @@
 #include "mcemu.h"
 #include "test_mcemu.h"
 #include "unit_test.h"
+#include "proto_catalog.h"
 
 #define MS 1000000ull
-#define BAUD 57600u
+#define BAUD PROTO_BAUD
 #define FRAME_NS(k) ((uint64_t)(k) * 10u * 1000000000u / BAUD)
 
 /* ------------------------------------------------------------------ capture */

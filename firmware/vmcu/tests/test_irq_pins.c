@@ -4,6 +4,7 @@
 #include "periph.h"
 #include "target.h"
 #include "vtest.h"
+#include "proto_catalog.h"
 
 void vtest_add(const char *name, void (*fn)(void));
 void test_irq_pins_register(void);
@@ -192,7 +193,7 @@ static void scenario(void)
     PWMCON1 = 0x0011;
     PTCON = 0x8000;
     const uint8_t msg[5] = {'h', 'e', 'l', 'l', 'o'};
-    vmcu_uart_send(vmcu_device.uart(1), at_ns(10000), msg, NULL, 5, 57600);
+    vmcu_uart_send(vmcu_device.uart(1), at_ns(10000), msg, NULL, 5, PROTO_BAUD);
     vmcu_input_periodic(at_ns(0), vmcu_board_pin("heartbeat"), at_ns(1000000), at_ns(20000));
     vmcu_encoder_segment(vmcu_board_encoder[0], 0, 120, at_ns(1000000));
     for (unsigned ms = 1; ms <= 5; ms++) {

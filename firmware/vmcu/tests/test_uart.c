@@ -2,11 +2,12 @@
 #include "periph.h"
 #include "target.h"
 #include "vtest.h"
+#include "proto_catalog.h"
 
 void vtest_add(const char *name, void (*fn)(void));
 void test_uart_register(void);
 
-#define FRAME_NS 173611u /* 10 bits at 57600 baud (BRG = 31) */
+#define FRAME_NS (10ull * 1000000000ull / PROTO_BAUD) /* 10 bits: 173611 ns at 57600 baud (BRG = 31) */
 
 static struct {
     uint16_t byte[16];
@@ -54,7 +55,7 @@ static void test_oerr_set_after_fifth_byte_while_rx_interrupt_held_off(void)
     isr_body[V_U1RX] = rx_isr;
     vmcu_irq_hold(vmcu_irq_find("U1RX"), 0, at_ns(2000000));
     const uint8_t six[6] = {'1', '2', '3', '4', '5', '6'};
-    CHECK(vmcu_uart_send(u1(), 0, six, NULL, 6, 57600) == 0);
+    CHECK(vmcu_uart_send(u1(), 0, six, NULL, 6, PROTO_BAUD) == 0);
     run_until_ns(4 * FRAME_NS + FRAME_NS / 2); /* four bytes in: FIFO full, no overrun */
     CHECK_EQ(U1STAbits.OERR, 0);
     CHECK_EQ(U1STAbits.URXDA, 1);
@@ -70,7 +71,7 @@ static void test_oerr_set_after_fifth_byte_while_rx_interrupt_held_off(void)
     CHECK_EQ(U1STAbits.OERR, 0);
     CHECK_EQ(U1STAbits.URXDA, 0);
     const uint8_t more[2] = {'7', '8'};        /* reception runs again once OERR is clear */
-    vmcu_uart_send(u1(), vmcu_now, more, NULL, 2, 57600);
+    vmcu_uart_send(u1(), vmcu_now, more, NULL, 2, PROTO_BAUD);
     run_until_ns(2000100 + 3 * FRAME_NS);
     CHECK_EQ(rx.n, 6);
     CHECK_EQ(rx.byte[4], '7');
@@ -80,7 +81,7 @@ static void test_reception_stays_stopped_until_oerr_is_cleared(void)
 {
     uart_on(); /* no ISR body: the interrupt only clears its flag, nothing reads the FIFO */
     const uint8_t bytes[8] = {1, 2, 3, 4, 5, 6, 7, 8};
-    vmcu_uart_send(u1(), 0, bytes, NULL, 8, 57600);
+    vmcu_uart_send(u1(), 0, bytes, NULL, 8, PROTO_BAUD);
     run_until_ns(9 * FRAME_NS);
     CHECK_EQ(U1STAbits.OERR, 1);
     CHECK_EQ(U1RXREG, 1);
@@ -89,11 +90,11 @@ static void test_reception_stays_stopped_until_oerr_is_cleared(void)
     CHECK_EQ(U1RXREG, 4); /* bytes 5..8 were lost, the FIFO kept 1..4 */
     CHECK_EQ(U1STAbits.URXDA, 0);
     const uint8_t late = 9;
-    vmcu_uart_send(u1(), vmcu_now, &late, NULL, 1, 57600);
+    vmcu_uart_send(u1(), vmcu_now, &late, NULL, 1, PROTO_BAUD);
     run_until_ns(11 * FRAME_NS);
     CHECK_EQ(U1STAbits.URXDA, 0); /* still stopped: OERR is set */
     U1STAbits.OERR = 0;
-    vmcu_uart_send(u1(), at_ns(11 * FRAME_NS), &late, NULL, 1, 57600);
+    vmcu_uart_send(u1(), at_ns(11 * FRAME_NS), &late, NULL, 1, PROTO_BAUD);
     run_until_ns(12 * FRAME_NS + 1000);
     CHECK_EQ(U1STAbits.URXDA, 1);
     CHECK_EQ(U1RXREG, 9);
@@ -105,7 +106,7 @@ static void test_ferr_flags_only_the_byte_received_with_a_framing_error(void)
     isr_body[V_U1RX] = rx_isr;
     const uint8_t bytes[3] = {'A', 'B', 'C'};
     const uint8_t flags[3] = {0, VMCU_RXF_FRAMING, 0};
-    vmcu_uart_send(u1(), 0, bytes, flags, 3, 57600);
+    vmcu_uart_send(u1(), 0, bytes, flags, 3, PROTO_BAUD);
     run_until_ns(4 * FRAME_NS);
     CHECK_EQ(rx.n, 3);
     CHECK_EQ(rx.byte[1], 'B');
@@ -119,7 +120,7 @@ static void test_break_reads_as_zero_with_ferr(void)
     uart_on();
     isr_body[V_U1RX] = rx_isr;
     const uint8_t b = 'x', f = VMCU_RXF_BREAK;
-    vmcu_uart_send(u1(), 0, &b, &f, 1, 57600);
+    vmcu_uart_send(u1(), 0, &b, &f, 1, PROTO_BAUD);
     run_until_ns(2 * FRAME_NS);
     CHECK_EQ(rx.n, 1);
     CHECK_EQ(rx.byte[0], 0);
@@ -131,12 +132,12 @@ static void test_parity_error_flagged_only_in_a_parity_mode(void)
     uart_on();
     isr_body[V_U1RX] = rx_isr;
     const uint8_t b[2] = {'p', 'q'}, f[2] = {VMCU_RXF_PARITY, VMCU_RXF_PARITY};
-    vmcu_uart_send(u1(), 0, b, f, 1, 57600);
+    vmcu_uart_send(u1(), 0, b, f, 1, PROTO_BAUD);
     run_until_ns(2 * FRAME_NS);
     CHECK_EQ(rx.n, 1);
     CHECK_EQ(rx.perr[0], 0); /* 8N1: there is no parity bit to be wrong */
     U1MODEbits.PDSEL = 1;    /* 8E1 */
-    vmcu_uart_send(u1(), vmcu_now, b + 1, f + 1, 1, 57600);
+    vmcu_uart_send(u1(), vmcu_now, b + 1, f + 1, 1, PROTO_BAUD);
     run_until_ns(4 * FRAME_NS);
     CHECK_EQ(rx.n, 2);
     CHECK_EQ(rx.perr[1], 1);
@@ -147,8 +148,8 @@ static void test_sender_four_percent_off_gives_framing_errors(void)
     uart_on();
     isr_body[V_U1RX] = rx_isr;
     const uint8_t b[2] = {'s', 't'};
-    vmcu_uart_send(u1(), 0, b, NULL, 1, 57600u * 104u / 100u);
-    vmcu_uart_send(u1(), 0, b + 1, NULL, 1, 57600u * 102u / 100u);
+    vmcu_uart_send(u1(), 0, b, NULL, 1, PROTO_BAUD * 104u / 100u);
+    vmcu_uart_send(u1(), 0, b + 1, NULL, 1, PROTO_BAUD * 102u / 100u);
     run_until_ns(3 * FRAME_NS);
     CHECK_EQ(rx.n, 2);
     CHECK_EQ(rx.ferr[0], 1);
@@ -169,7 +170,7 @@ static void test_urxisel_3_interrupts_when_the_fifo_is_full(void)
     rx_irqs = 0;
     isr_body[V_U1RX] = count_rx_isr;
     const uint8_t b[4] = {1, 2, 3, 4};
-    vmcu_uart_send(u1(), 0, b, NULL, 4, 57600);
+    vmcu_uart_send(u1(), 0, b, NULL, 4, PROTO_BAUD);
     run_until_ns(3 * FRAME_NS + 1000);
     CHECK_EQ(rx_irqs, 0);
     run_until_ns(4 * FRAME_NS + 1000);

@@ -5,8 +5,9 @@
 #include "periph.h"
 #include "t3013.h"
 #include "target.h"
+#include "proto_catalog.h"
 
-#define FRAME_NS 173611u /* 10 bits at 57600 baud (BRG = 31) */
+#define FRAME_NS (10ull * 1000000000ull / PROTO_BAUD) /* 10 bits: 173611 ns at 57600 baud (BRG = 31) */
 
 /* The last PIN event of the output `name`, and how many there are. */
 static const vmcu_event_t *pin_event(const char *name, size_t *count)
@@ -80,7 +81,7 @@ static void test_uart2_receives_and_transmits_at_57600(void)
     IFS1bits.U2TXIF = 0;
     IEC1bits.U2RXIE = 1;
     const uint8_t in[3] = {'@', '1', 'A'};
-    CHECK(vmcu_uart_send(vmcu_device.uart(2), at_ns(1000), in, NULL, 3, 57600) == 0);
+    CHECK(vmcu_uart_send(vmcu_device.uart(2), at_ns(1000), in, NULL, 3, PROTO_BAUD) == 0);
     run_until_ns(1000 + 3 * FRAME_NS + 1000);
     CHECK_EQ(rx2.n, 3);
     CHECK_EQ(rx2.byte[0], '@');
@@ -128,7 +129,7 @@ static void test_uart1_is_wired_on_its_alternate_pins(void)
     U1STAbits.UTXEN = 1;
     IEC0bits.U1RXIE = 1;
     const uint8_t b = 'Q';
-    vmcu_uart_send(vmcu_device.uart(1), at_ns(1000), &b, NULL, 1, 57600);
+    vmcu_uart_send(vmcu_device.uart(1), at_ns(1000), &b, NULL, 1, PROTO_BAUD);
     U1TXREG = 'n';
     run_until_ns(1000 + 2 * FRAME_NS);
     CHECK_EQ(rx1_n, 0);
@@ -137,7 +138,7 @@ static void test_uart1_is_wired_on_its_alternate_pins(void)
     U1MODEbits.ALTIO = 1;                            /* U1ATX/U1ARX, pins 11/12 */
     Idle();
     CHECK_EQ(pin_event("tx", NULL)->a, VMCU_OUT_DRIVEN);
-    vmcu_uart_send(vmcu_device.uart(1), vmcu_now, &b, NULL, 1, 57600);
+    vmcu_uart_send(vmcu_device.uart(1), vmcu_now, &b, NULL, 1, PROTO_BAUD);
     U1TXREG = 'a';
     run_until_ns(vmcu_cycles_to_ns(vmcu_now) + 2 * FRAME_NS);
     CHECK_EQ(rx1_n, 1);
