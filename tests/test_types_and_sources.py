@@ -291,3 +291,45 @@ def test_the_api_runs_a_scenario_on_the_simulator() -> None:
     finally:
         target.close()
     assert record.measurements and record.passed, hil.render_table(record)
+
+
+# ------------------------------------------------------------------ one pin-name map
+
+_PIN_TABLE = re.compile(r"\{\"(\w+)\",\s*\"R[A-G]\d+\"")
+
+
+def _board_pins(board: str) -> tuple[list[str], list[str]]:
+    """(inputs, outputs) of a vmcu board file, in table order."""
+    text = (ROOT / "firmware" / "vmcu" / f"board_{board}.c").read_text(encoding="utf-8")
+    ins = text.split("inputs[] = {", 1)[1].split("};", 1)[0]
+    outs = text.split("outputs[] = {", 1)[1].split("};", 1)[0]
+    return _PIN_TABLE.findall(ins), _PIN_TABLE.findall(outs)
+
+
+def test_the_pin_map_matches_the_vmcu_boards() -> None:
+    from hil import pins
+
+    assert _board_pins("dspid") == (list(pins.DSPID_INPUTS), list(pins.DSPID_OUTPUTS))
+    assert _board_pins("dsodo") == (list(pins.DSODO_INPUTS), list(pins.DSODO_OUTPUTS))
+    assert pins.canonical("LED1") == pins.canonical("RE3") == pins.LED1
+    assert pins.canonical("INT1") == pins.TX_ENABLE and pins.canonical("mystery") == "mystery"
+
+
+# Spellings of pin names that only hil/pins.py may write as strings in hil/.
+_PIN_STRINGS = {"led1", "led2", "LED1", "LED2", "txen", "cs", "tx_enable", "chip_select",
+                "RE2", "RE3", "RE4", "INT1"}
+# FirmwareModel's attribute names (led2: its LED2 transitions), not pin names.
+_PIN_STRING_EXCEPTIONS = {"hil/fuzz/model.py"}
+
+
+def test_pin_names_are_written_only_in_the_pin_map() -> None:
+    offenders = []
+    for path in sorted((ROOT / "hil").rglob("*.py")):
+        rel = str(path.relative_to(ROOT))
+        if rel == "hil/pins.py" or rel in _PIN_STRING_EXCEPTIONS:
+            continue
+        src = path.read_text(encoding="utf-8")
+        for tok in tokenize.generate_tokens(io.StringIO(src).readline):
+            if tok.type == tokenize.STRING and tok.string.strip("\"'") in _PIN_STRINGS:
+                offenders.append(f"{rel}:{tok.start[0]}: {tok.string}")
+    assert not offenders, "use hil.pins:\n" + "\n".join(offenders)

@@ -25,6 +25,7 @@ from pathlib import Path
 import numpy as np
 import rerun as rr
 
+from hil import pins
 from hil.capture.run_data import STEPS, RunData, Series
 
 APPLICATION_ID = "dsnavcon_hil"
@@ -38,8 +39,7 @@ _ENTITIES = {
     "plant_current": "current/plant",
     "pwm": "pwm",
     "status": "status",
-    "led1": "led/led1",
-    "led2": "led/led2",
+    **{led: f"led/{led}" for led in pins.LEDS},
 }
 
 # A cell value (seed: 0 unknown, 1-10 visits, 11 obstacle, 12-14 targets) -> RGB.

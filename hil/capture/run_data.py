@@ -22,6 +22,7 @@ from pathlib import Path
 
 import numpy as np
 
+from hil import pins
 from hil.capture import reading
 from hil.capture.recorder import RUN_METADATA
 
@@ -44,7 +45,7 @@ class Series:
 
 # Quantities that hold their value until the next sample (a setpoint, a duty, a pin level):
 # drawn as steps, held to the end of the recording.
-STEPS = ("setpoint", "pwm", "led1", "led2")
+STEPS = ("setpoint", "pwm", *pins.LEDS)
 
 
 @dataclass
@@ -242,8 +243,9 @@ def _board_channels(path: str | Path, rd: RunData) -> None:
         elif topic.endswith("/pwm"):
             rd.series(o["node"], "pwm").add(t, o["duty"])
         elif topic.endswith("/pins"):
-            if o["pin"].lower() in ("led1", "led2"):
-                rd.series(o["node"], o["pin"].lower()).add(t, o["level"])
+            pin = pins.canonical(o["pin"])
+            if pin in pins.LEDS:
+                rd.series(o["node"], pin).add(t, o["level"])
         elif topic.endswith("/plant"):
             if "speed_mm_s" in o:
                 rd.series(o["node"], "plant_speed").add(t, o["speed_mm_s"])

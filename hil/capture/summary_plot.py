@@ -11,6 +11,7 @@ matplotlib.use("Agg")  # files only: no display, no GUI toolkit
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
+from hil import pins
 from hil.capture.rerun_view import map_image  # noqa: E402
 from hil.capture.run_data import STEPS, RunData, Series  # noqa: E402
 
@@ -55,7 +56,7 @@ def summary_figure(rd: RunData, *, title: str = ""):
             ax_status.plot(_x(rd, st), st.v, drawstyle="steps-post", label=f"{node} status var")
         if "status" in d:
             ax_status.plot(_x(rd, d["status"]), d["status"].v, "o", label=f"{node} e reply")
-        for led, off in (("led1", 0.0), ("led2", 0.1)):
+        for led, off in zip(pins.LEDS, (0.0, 0.1), strict=True):
             if led in d:
                 s = rd.held(d[led])
                 ax_pwm.plot(

@@ -16,6 +16,7 @@ import random
 import struct
 from pathlib import Path
 
+from hil import pins
 from hil.capture.recorder import Recorder
 from protocol import BYTE_NS as PROTOCOL_BYTE_NS
 from protocol.catalog import default as catalog
@@ -118,13 +119,13 @@ def write(path: str | Path, *, seed: int = 1, duration_s: float = 3.0) -> Path:
             phase = ms % 1000
             if phase in (0, 200):
                 for nid in wheels:
-                    rec.pin(t, f"mc{nid}", "LED1", 1 if phase == 0 else 0)
+                    rec.pin(t, f"mc{nid}", pins.LED1, 1 if phase == 0 else 0)
             if ms == 1505:
                 bad = bytearray(packet("1", "W", struct.pack(">h", 600)))
                 bad[-1] ^= 0x5A
                 rec.raw("mc", "request", t + 300_000, b"\x00\xff" + bytes(bad))
                 status["1"] = -1
-                rec.pin(t + 300_000 + len(bad) * BYTE_NS, "mc1", "LED2", 1)
+                rec.pin(t + 300_000 + len(bad) * BYTE_NS, "mc1", pins.LED2, 1)
                 rec.log(t + 300_000, "mc1: checksum error, LED2 on", level="warning", name="mc1")
             if ms == 1708:
                 rec.raw("mc", "request", t, packet("1", "e"))
@@ -132,7 +133,7 @@ def write(path: str | Path, *, seed: int = 1, duration_s: float = 3.0) -> Path:
                     "mc", "reply", t + 1_000_000, packet("1", "e", struct.pack(">h", status["1"]))
                 )
                 status["1"] = 0
-                rec.pin(t + 1_000_000, "mc1", "LED2", 0)
+                rec.pin(t + 1_000_000, "mc1", pins.LED2, 0)
             if ms % 100 == 50:
                 rec.raw("telemetry", "request", t, packet("0", "A"))
                 reply = packet(

@@ -11,9 +11,10 @@ from __future__ import annotations
 import random
 from dataclasses import dataclass, field
 
+from hil import pins
 from hil.targets.base import NS_PER_MS
 
-HEARTBEAT_PIN = "heartbeat"
+HEARTBEAT_PIN = pins.HEARTBEAT
 
 
 @dataclass

@@ -21,6 +21,7 @@ from __future__ import annotations
 from collections import deque
 from dataclasses import dataclass, field
 
+from hil import pins
 from hil.targets.base import NS_PER_MS, PinLevel, StepInputs, StepOutputs, WireBytes
 from hil.targets.observer import Observers
 from protocol.catalog import default as default_catalog
@@ -34,9 +35,9 @@ STARTUP_ID = ord(_CAT.constants["startup_id"])
 BROADCAST_ID = _CAT.broadcast_id
 BAUD = int(_CAT.constants["baud"])
 
-CHIP_SELECT_PIN = "chip_select"  # RB3/CN5 of the controller
-TX_ENABLE_PIN = "tx_enable"  # RD0/INT1 of the controller
-TX_PIN = "tx"  # U1ATX: 1 driven, 0 three-state
+CHIP_SELECT_PIN = pins.CHIP_SELECT  # RB3/CN5 of the controller
+TX_ENABLE_PIN = pins.TX_ENABLE  # RD0/INT1 of the controller
+TX_PIN = pins.TX  # U1ATX: 1 driven, 0 three-state
 # The supervisor writes LATB one bit at a time: the TX enable of one controller falls a few
 # instruction cycles before the other's rises, never at the same instant.
 ENABLE_GUARD_NS = 20_000

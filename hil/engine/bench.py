@@ -37,7 +37,7 @@ import os
 from dataclasses import dataclass, field, fields, replace
 from pathlib import Path
 
-from hil import fixtures
+from hil import fixtures, pins
 from protocol import HEARTBEAT_LOST_MS
 from protocol.catalog import default as default_catalog
 
@@ -103,8 +103,8 @@ class HostSpec:
     turnaround_us: int = 200
     enable_guard_us: int = 20
     poll_period_ms: int = 10
-    chip_select: str = "cs"
-    tx_enable: str = "txen"
+    chip_select: str = pins.CS
+    tx_enable: str = pins.TXEN
 
 
 @dataclass(frozen=True)
@@ -129,7 +129,7 @@ class PlantSpec:
     pwm_channel: int = 1
     encoder_channel: int = 0
     adc_channel: int = 1
-    hbridge: str = "hbridge"
+    hbridge: str = pins.HBRIDGE
 
 
 @dataclass(frozen=True)
@@ -140,7 +140,7 @@ class NetSpec:
     sinks: tuple[str, ...]
 
 
-MCEMU_INPUTS = ("cs", "txen", "heartbeat")
+MCEMU_INPUTS = (pins.CS, pins.TXEN, pins.HEARTBEAT)
 
 
 @dataclass(frozen=True)

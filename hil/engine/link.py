@@ -15,6 +15,8 @@ import struct
 from dataclasses import dataclass
 from typing import NamedTuple
 
+from hil import pins
+
 LINK_VERSION = 2
 
 # harness -> engine
@@ -78,7 +80,7 @@ SENDER_MASTER = 0xFE
 NO_BUS = 0xFF  # a byte of a UART that is on no bus
 EMU_REF = 0x80  # a NET sink or ROBOT wheel "node" of EMU_REF | i: motor-controller emulator i
 EMU_NODE = 0xF0  # the `node` of a byte record sent by emulator i: EMU_NODE + i
-MCEMU_INPUTS = ("cs", "txen", "heartbeat")
+MCEMU_INPUTS = (pins.CS, pins.TXEN, pins.HEARTBEAT)
 CTL_DELAY, CTL_DROP, CTL_CORRUPT, CTL_SCALE, CTL_MUTE = 1, 2, 3, 4, 5
 BYTE_COLLISION = 1
 BYTE_LATE_COLLISION = 2
@@ -144,7 +146,7 @@ def heartbeat(period_ns: int, width_ns: int, jitter_ns: int, seed: int,
 
 
 def plant(node_index: int, params, *, pwm_channel: int = 1, encoder_channel: int = 0,
-          adc_channel: int = 1, hbridge: str = "hbridge") -> bytes:
+          adc_channel: int = 1, hbridge: str = pins.HBRIDGE) -> bytes:
     """PLANT: a motor plant (hil.plant.PlantParams) on this node."""
     p = params
     load = math.nan if p.load_resistance_ohm is None else float(p.load_resistance_ohm)

@@ -27,6 +27,7 @@ import json
 from dataclasses import asdict, dataclass
 from pathlib import Path
 
+from hil import pins
 from hil.sim import SimMcu
 from hil.sim.link import Costs, UartTx
 from protocol.catalog import default as default_catalog
@@ -91,8 +92,8 @@ def run_counts(case: ArrivalCase) -> ArrivalResult:
         m.set_timing(True, Costs(stretch=case.stretch), case.seed)
         hb0 = MS
         m.heartbeat_every(MS, at=hb0)
-        m.set_pin("txen", 1)
-        m.set_pin("cs", 1)
+        m.set_pin(pins.TXEN, 1)
+        m.set_pin(pins.CS, 1)
         m.run_until(WARMUP_MS * MS)
         # How long the answer takes: a poll ending 300 us after a heartbeat, then its reply.
         t_end = WARMUP_MS * MS + hb0 + 300_000
@@ -168,8 +169,8 @@ def speed_samples(firmware: str = "dspid", *, timing: str = "timed", ms: int = 6
         if stretch:
             m.set_timing(True, Costs(stretch=stretch), seed)
         m.heartbeat_every(MS)
-        m.set_pin("txen", 1)
-        m.set_pin("cs", 1)
+        m.set_pin(pins.TXEN, 1)
+        m.set_pin(pins.CS, 1)
         m.run_for(WARMUP_MS * MS)
         out = []
         for i in range(ms):

@@ -17,6 +17,7 @@ import signal
 import time
 from dataclasses import dataclass
 
+from hil import pins
 from hil.engine.bench import Bench
 from hil.fuzz.case import CurrentSense, HeartbeatGap, HoldRx, Send, StallMain
 from hil.fuzz.model import HEARTBEAT_PERIOD_NS, MS, US
@@ -99,7 +100,7 @@ class SimDriver:
         self.node_id = node_id
         self.firmware = firmware_name(str(firmware or DEFAULT_FIRMWARE))
         self.timeout_s = timeout_s
-        self.bench = Bench.single(self.firmware, presets={"cs": 1, "txen": 1},
+        self.bench = Bench.single(self.firmware, presets={pins.CS: 1, pins.TXEN: 1},
                                   timing=self.timing)
         self.target = SimTarget(bench=self.bench, timeout_s=timeout_s)
         self.capabilities = self.target.capabilities
@@ -161,7 +162,7 @@ class SimDriver:
         startup = ord("9")
         if self.node_id != startup:
             node.uart_send(fac.raw(startup, ord("I"), bytes((self.node_id,))), at=1 * MS)
-        node.set_pin("cs", 0, at=3 * MS)
+        node.set_pin(pins.CS, 0, at=3 * MS)
         node.uart_send(fac.raw(self.node_id, ord("R"), b""), at=4 * MS)
         node.uart_send(fac.status_read(self.node_id), at=9 * MS)
         out = self._run(warm)

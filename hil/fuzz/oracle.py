@@ -20,6 +20,7 @@ from bisect import bisect_left, bisect_right
 from dataclasses import dataclass, field
 from typing import NamedTuple
 
+from hil import pins
 from hil.fuzz.case import PROBE, READ, Case
 from hil.fuzz.model import SLACK_NS, FirmwareModel, Transition, check_reply_fields
 from hil.fuzz.schedule import Segment
@@ -116,7 +117,7 @@ class Judge:
         self.check_alive = check_alive
         self._tx = Decoder()
         self._tx_times: list[int] = []
-        self._pins = {"led2": _Pin(0), "hbridge": _Pin(1)}
+        self._pins = {pins.LED2: _Pin(0), pins.HBRIDGE: _Pin(1)}
         self._led1: tuple[int, int] | None = None  # (time, level) of the last LED1 edge
         self._led1_edges = 0
 
@@ -145,11 +146,11 @@ class Judge:
         for t, name, value in obs.pins:
             if name in self._pins:
                 self._pins[name].add(t, 1 if value == "1" else 0)
-            elif name == "led1" and self.check_alive:
+            elif name == pins.LED1 and self.check_alive:
                 self._blink(t, 1 if value == "1" else 0, owner)
         if self.check_leds:
-            self._levels("led2", self.model.led2, seg, owner)
-            self._levels("hbridge", self.model.hbridge, seg, owner)
+            self._levels(pins.LED2, self.model.led2, seg, owner)
+            self._levels(pins.HBRIDGE, self.model.hbridge, seg, owner)
         if self.check_alive and self._led1 is not None:
             if seg.end_ns - self._led1[0] > LED1_OFF_NS + LED1_TOLERANCE_NS:
                 owner(seg.end_ns).failures.append(
@@ -191,7 +192,7 @@ class Judge:
     def _levels(self, name: str, trans: list[Transition], seg: Segment, owner) -> None:
         """Every interval where the model is sure of the pin's level, inside the segment."""
         pin = self._pins[name]
-        level = pin.initial if name != "hbridge" else 1
+        level = pin.initial if name != pins.HBRIDGE else 1
         lo = seg.start_ns
         # the known intervals: from the end of one transition window to the start of the next
         k = bisect_left([tr.t_max for tr in trans], lo)

@@ -26,6 +26,7 @@ import signal
 import sys
 import time
 
+from hil import pins
 from hil.engine import link
 from hil.engine.bench import Bench, BusSpec, HeartbeatSpec, NodeSpec, PlantSpec, SlaveSpec
 from hil.engine.process import SimCrashed, SimError, built_firmwares, node_object
@@ -96,8 +97,8 @@ def _start(args: argparse.Namespace) -> BenchSession:
         return BenchSession.start(Bench.load("robot"))
     session = BenchSession.start(board_bench(args.firmware, args.plant, args.seed))
     node = session.node(0)
-    node.set_pin("txen", 1, at=ENABLE_AT_NS)
-    node.set_pin("cs", 1, at=ENABLE_AT_NS)
+    node.set_pin(pins.TXEN, 1, at=ENABLE_AT_NS)
+    node.set_pin(pins.CS, 1, at=ENABLE_AT_NS)
     return session
 
 

@@ -19,25 +19,11 @@ import threading
 import time
 from collections import deque
 
+from hil import pins
 from hil.targets.base import PIN_EVENTS, SERIAL, PinLevel, StepInputs, StepOutputs, TargetError
 from hil.targets.serial_board import SerialBoardTarget
 
 START_TIMEOUT_S = 10.0
-# Pin names of the real-time simulator's JSON lines, mapped to the rig's names.
-PIN_NAMES = {
-    "led1": "led1",
-    "LED1": "led1",
-    "RE3": "led1",
-    "led2": "led2",
-    "LED2": "led2",
-    "RE4": "led2",
-    "hbridge": "hbridge",
-    "RE2": "hbridge",
-    "tx": "tx",
-    "TX": "tx",
-    "tx_enable": "tx_enable",
-    "INT1": "tx_enable",
-}
 
 
 def default_command() -> list[str]:
@@ -68,7 +54,7 @@ def parse_pin_line(line: str) -> tuple[str, int, int | None] | None:
     t = obj.get("t_ns")
     if t is None and "t_us" in obj:
         t = int(obj["t_us"]) * 1000
-    return PIN_NAMES.get(str(pin), str(pin)), int(level), t
+    return pins.canonical(str(pin)), int(level), t
 
 
 class PtySimTarget(SerialBoardTarget):

@@ -20,6 +20,7 @@ from collections import deque
 from collections.abc import Callable
 from dataclasses import dataclass, field
 
+from hil import pins
 from hil.emulators.heartbeat import HEARTBEAT_PIN, Heartbeat
 from hil.emulators.plant_feed import CURRENT_SENSE_CHANNEL, NEUTRAL_DUTY, PlantFeed
 from hil.emulators.supervisor_bus import CHIP_SELECT_PIN, TX_ENABLE_PIN, SupervisorBus
@@ -46,7 +47,7 @@ from hil.targets.base import (
 from hil.targets.motor_controller import MotorController
 from hil.targets.observer import Observers, RigObserver
 
-HBRIDGE_PIN = "hbridge"
+HBRIDGE_PIN = pins.HBRIDGE
 LOG_SIZE = 200_000
 BOOT_MS = 5  # the firmware's initialisation runs in zero virtual time; 5 ms is margin
 STATES = ("off", "booted", "assigned")
@@ -340,7 +341,7 @@ class Rig:
             level = 1 if p.state in (1, 3) else 0
             self.pin_levels[(p.node, p.pin)] = level
             self.pin_log.append((p.t_ns, p.node, p.pin, level))
-            if p.pin == "tx" and p.node < len(self.mcs):
+            if p.pin == pins.TX and p.node < len(self.mcs):
                 self.bus.on_tx_pin(p.node, level)
             if obs:
                 events.append((p.t_ns, 1, obs.on_pin, (names[p.node], p.pin, level)))
