@@ -20,6 +20,7 @@ from .constants import (
     XTAL_HZ,
 )
 from .decoder import Decoder, ErrorEvent, Event, PacketEvent, ReferenceDecoder, event_from_json
+from .directions import DIRECTIONS, REPLY, REQUEST
 from .fields import PayloadError
 from .nodes import mc, supervisor
 from .packet import MAX_DATA, Packet, ProtocolError, to_byte
@@ -28,6 +29,7 @@ __all__ = [
     "BAUD",
     "BITS_PER_BYTE",
     "BYTE_NS",
+    "DIRECTIONS",
     "FCY_HZ",
     "HEARTBEAT_LOST_MS",
     "HEARTBEAT_PERIOD_US",
@@ -43,6 +45,8 @@ __all__ = [
     "PacketEvent",
     "Payload",
     "PayloadError",
+    "REPLY",
+    "REQUEST",
     "ProtocolError",
     "ReferenceDecoder",
     "decode_payload",

@@ -18,6 +18,7 @@ from . import commands, fields
 from .catalog import Field, default
 from .commands import Payload
 from .decoder import FAULTS, Decoder, ErrorEvent, Event, PacketEvent
+from .directions import DIRECTIONS, REPLY, REQUEST
 from .fields import PayloadError
 from .packet import MAX_DATA, Packet, ProtocolError, byte_repr
 
@@ -77,7 +78,7 @@ def parse_byte(text: str, what: str) -> int:
 
 def _typed_payload(args: argparse.Namespace) -> Payload:
     """The payload of `encode --node`: from --field values or from --data-hex."""
-    direction = "reply" if args.reply else "request"
+    direction = REPLY if args.reply else REQUEST
     try:
         cmd = commands.command(args.node, args.cmd)
         cls = commands.payload_class(args.node, cmd.cmd, direction)
@@ -235,11 +236,11 @@ class _Table:
             c = commands.command(node, e.cmd)
         except PayloadError:
             return f"(no {node} command {byte_repr(e.cmd)})"
-        directions = ("request",) if self.as_node else ("request", "reply")
+        directions = (REQUEST,) if self.as_node else DIRECTIONS
         decoded: list[tuple[str, Payload]] = []
         problems: list[str] = []
         for d in directions:
-            if d == "reply" and not c.has_reply:
+            if d == REPLY and not c.has_reply:
                 continue
             try:
                 decoded.append((d, commands.decode_payload(node, c.cmd, e.data, d)))

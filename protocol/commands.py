@@ -17,10 +17,9 @@ from typing import ClassVar, Self
 
 from . import fields as codec
 from .catalog import Catalog, CatalogError, Command, Field, Node, default, payload_length
+from .directions import DIRECTIONS, REPLY, REQUEST
 from .fields import PayloadError
 from .packet import MAX_DATA, Packet, to_byte
-
-DIRECTIONS = ("request", "reply")
 
 
 def camel(name: str) -> str:
@@ -157,8 +156,8 @@ _RESERVED = frozenset(dir(Payload))
 
 
 def _payload_class(node: str, command: Command, direction: str) -> type[Payload]:
-    flds = command.request if direction == "request" else command.reply
-    name = camel(command.name) + ("Reply" if direction == "reply" else "")
+    flds = command.request if direction == REQUEST else command.reply
+    name = camel(command.name) + ("Reply" if direction == REPLY else "")
     for f in flds:
         if not f.name.isidentifier() or keyword.iskeyword(f.name) or f.name in _RESERVED:
             raise CatalogError(
@@ -194,9 +193,9 @@ class NodeCommands:
         self.requests: dict[str, type[Payload]] = {}
         self.replies: dict[str, type[Payload]] = {}
         for c in node.commands:
-            self.requests[c.cmd] = _payload_class(node.key, c, "request")
+            self.requests[c.cmd] = _payload_class(node.key, c, REQUEST)
             if c.has_reply:
-                self.replies[c.cmd] = _payload_class(node.key, c, "reply")
+                self.replies[c.cmd] = _payload_class(node.key, c, REPLY)
         for cls in self:
             if hasattr(self, cls.__name__):
                 raise CatalogError(f"nodes.{node.key}: two payload classes named {cls.__name__}")
@@ -261,15 +260,15 @@ def reply_class(node: str, cmd: int | str) -> type[Payload]:
         raise PayloadError(f"{node} {c.cmd!r} ({c.name}) has no reply") from None
 
 
-def payload_class(node: str, cmd: int | str, direction: str = "request") -> type[Payload]:
+def payload_class(node: str, cmd: int | str, direction: str = REQUEST) -> type[Payload]:
     """The request or reply class of a command."""
-    if direction == "request":
+    if direction == REQUEST:
         return request_class(node, cmd)
-    if direction == "reply":
+    if direction == REPLY:
         return reply_class(node, cmd)
     raise ValueError(f"direction must be one of {DIRECTIONS}, got {direction!r}")
 
 
-def decode_payload(node: str, cmd: int | str, data: bytes, direction: str = "request") -> Payload:
+def decode_payload(node: str, cmd: int | str, data: bytes, direction: str = REQUEST) -> Payload:
     """Decode Data bytes as a node command's request or reply."""
     return payload_class(node, cmd, direction).from_data(data)

@@ -23,6 +23,7 @@ import sys
 from pathlib import Path
 
 from protocol.catalog import Catalog, Field, default
+from protocol.directions import REPLY, REQUEST
 
 LUA_PATH = Path(__file__).with_name("dsnavcon.lua")
 PSEUDO_HEADER_VERSION = 1
@@ -87,10 +88,10 @@ def generate(cat: Catalog | None = None) -> str:
         for c in node.commands:
             parts = [f"name = {_lua_str(c.name)}"]
             for direction, fields, length in (
-                ("request", c.request, c.request_length),
-                ("reply", c.reply, c.reply_length),
+                (REQUEST, c.request, c.request_length),
+                (REPLY, c.reply, c.reply_length),
             ):
-                if direction == "reply" and not c.has_reply:
+                if direction == REPLY and not c.has_reply:
                     continue
                 entries = []
                 for f in fields:

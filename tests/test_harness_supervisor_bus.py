@@ -36,6 +36,7 @@ from hil.targets.rig import Rig
 from hil.targets.rig_report import BACKGROUND_LINES, failure_report
 from protocol import BYTE_NS as PROTOCOL_BYTE_NS
 from protocol.decoder import Decoder, PacketEvent
+from protocol.directions import REPLY
 from protocol.nodes import mc as cmds
 
 BYTE_NS = int(PROTOCOL_BYTE_NS)
@@ -224,7 +225,7 @@ def test_colliding_replies_reach_the_supervisor_as_the_and_of_the_bytes():
 
     class Wire(RigObserver):
         def on_bytes(self, t_ns, bus, direction, data):
-            if direction == "rx":
+            if direction == REPLY:
                 seen.extend(data)
 
     rig = Rig(ModelTarget(reply_to_broadcast=True), plant=None, observers=[Wire()]).start()

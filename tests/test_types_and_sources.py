@@ -333,3 +333,42 @@ def test_pin_names_are_written_only_in_the_pin_map() -> None:
             if tok.type == tokenize.STRING and tok.string.strip("\"'") in _PIN_STRINGS:
                 offenders.append(f"{rel}:{tok.start[0]}: {tok.string}")
     assert not offenders, "use hil.pins:\n" + "\n".join(offenders)
+
+
+# ------------------------------------------------------------------ one direction vocabulary
+
+_DIRECTION_STRINGS = {"request", "reply", "tx", "rx"}
+# (file, string): pin names and a JSON key that spell the same letters, not directions.
+_DIRECTION_EXCEPTIONS = {
+    ("hil/pins.py", "tx"),  # the TX pin
+    ("hil/sim/cli.py", "tx"),  # `hil sim`'s JSON key of a byte a UART sent
+    ("hil/fuzz/model.py", "reply"),  # left to its owner's rework
+}
+
+
+def test_directions_are_named_only_in_protocol_directions() -> None:
+    from protocol import directions
+
+    assert directions.DIRECTIONS == (directions.REQUEST, directions.REPLY) == protocol.DIRECTIONS
+    assert directions.canonical("tx") == "request" and directions.canonical("rx") == "reply"
+    with pytest.raises(ValueError, match="'request' or 'reply'"):
+        directions.canonical("to")
+    offenders = []
+    for path in sorted((ROOT / "hil").rglob("*.py")):
+        rel = str(path.relative_to(ROOT))
+        src = path.read_text(encoding="utf-8")
+        for tok in tokenize.generate_tokens(io.StringIO(src).readline):
+            word = tok.string.strip("\"'")
+            if (tok.type == tokenize.STRING and word in _DIRECTION_STRINGS
+                    and (rel, word) not in _DIRECTION_EXCEPTIONS):
+                offenders.append(f"{rel}:{tok.start[0]}: {tok.string}")
+    assert not offenders, "use protocol.directions (REQUEST, REPLY):\n" + "\n".join(offenders)
+
+
+def test_the_traffic_listing_marks_requests_tx_and_replies_rx() -> None:
+    from hil.emulators.supervisor_bus import TrafficRecord
+    from protocol.directions import REPLY, REQUEST
+
+    assert TrafficRecord(12_345_000, REQUEST, "@1 W").format() == "    12.345 ms  tx  @1 W"
+    assert TrafficRecord(12_345_000, REPLY, "@1 W").format() == "    12.345 ms  rx  @1 W"
+    assert TrafficRecord(0, "!", "note").format() == "     0.000 ms  !   note"

@@ -21,6 +21,8 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 
+from protocol.directions import DIRECTIONS
+
 BASE_ID = 0x600
 DIRECTION_STRIDE = 0x10
 MAX_NODE = 15
@@ -28,7 +30,6 @@ FRAME_PAYLOAD = 7
 FIRST = 0x80
 LAST = 0x40
 SEQ_MASK = 0x0F
-DIRECTIONS = ("request", "reply")
 
 
 def node_number(node_id: str | int) -> int:

@@ -13,6 +13,7 @@ from collections import deque
 import can
 
 from hil.can import mapping
+from protocol.directions import REPLY, REQUEST
 
 
 class CanByteTransport:
@@ -29,7 +30,7 @@ class CanByteTransport:
         if role not in ("master", "node"):
             raise ValueError(f"role must be 'master' or 'node', not {role!r}")
         self.bus = bus
-        send_dir, recv_dir = ("request", "reply") if role == "master" else ("reply", "request")
+        send_dir, recv_dir = (REQUEST, REPLY) if role == "master" else (REPLY, REQUEST)
         self.tx_id = mapping.arbitration_id(node_id, send_dir, base)
         self.rx_id = mapping.arbitration_id(node_id, recv_dir, base)
         self._rx = mapping.Reassembler()

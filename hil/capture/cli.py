@@ -21,6 +21,7 @@ from pathlib import Path
 from hil.capture.packet_fields import DIRECTIONS
 from hil.cli_types import positive_int
 from protocol import BAUD
+from protocol.directions import REPLY, REQUEST
 
 EXIT_USAGE = 2
 EXIT_PORT_GONE = 3  # `hil tap`: the port failed during the run (docs/user-guide.md, "Exit codes")
@@ -165,7 +166,7 @@ def cmd_capture(args: argparse.Namespace) -> int:
         return _fail(f"capture: {problem}")
     try:
         dirs = _per_port(
-            args.direction, n, ["reply"] if n == 1 else ["request", "reply"], "direction"
+            args.direction, n, [REPLY] if n == 1 else [REQUEST, REPLY], "direction"
         )
         buses = _per_port(args.bus, n, ["mc"] * n, "bus")
         nodes = _per_port(args.node, n, ["mc"] * n, "node")

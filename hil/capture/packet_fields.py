@@ -13,8 +13,7 @@ from dataclasses import dataclass
 from functools import cache
 
 from protocol.catalog import Command, Field, default
-
-DIRECTIONS = ("request", "reply")
+from protocol.directions import DIRECTIONS, REPLY, REQUEST
 
 _STRUCT_CODES = {
     "int8": "b",
@@ -90,7 +89,7 @@ def _struct_code(f: Field) -> str:
 
 
 def _compile(command: Command, direction: str) -> FieldLayout:
-    fields = command.request if direction == "request" else command.reply
+    fields = command.request if direction == REQUEST else command.reply
     tail = None
     codes = []
     for f in fields:
@@ -114,7 +113,7 @@ def layouts(node: str) -> dict[tuple[int, str], FieldLayout]:
     out = {}
     for c in default().nodes[node].commands:
         for d in DIRECTIONS:
-            if d == "reply" and not c.has_reply:
+            if d == REPLY and not c.has_reply:
                 continue
             out[(ord(c.cmd), d)] = _compile(c, d)
     return out

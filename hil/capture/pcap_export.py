@@ -23,6 +23,7 @@ from pathlib import Path
 
 from hil.capture import reading
 from protocol.catalog import default as catalog
+from protocol.directions import REQUEST
 from protocol.wireshark import LINKTYPE, PSEUDO_HEADER_VERSION
 
 DLT_USER0 = LINKTYPE  # the link type the dissector registers itself for
@@ -40,7 +41,7 @@ def pseudo_header(kind: int, direction: str, node: str, offset: int, bus: str) -
             ">BBBBIB",
             PSEUDO_HEADER_VERSION,
             kind,
-            0 if direction == "request" else 1,
+            0 if direction == REQUEST else 1,
             node_index,
             offset & 0xFFFFFFFF,
             len(name),

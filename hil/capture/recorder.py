@@ -30,12 +30,11 @@ from hil.capture.mcap_writer import (
     McapWriter,
 )
 from hil.capture.stream_stats import StreamStats
+from protocol import directions
 from protocol.catalog import default as catalog
 from protocol.decoder import Decoder, ErrorEvent
 
 CLOCKS = ("virtual", "wall")
-# The rig's names for the two directions of a bus (hil/targets/observer.py).
-DIRECTION_ALIASES = {"tx": "request", "rx": "reply"}
 RUN_METADATA = "dsnavcon.run"
 
 
@@ -168,13 +167,9 @@ class Recorder:
         s = self._lookup.get((bus, direction))
         if s is not None:
             return s
-        canon = DIRECTION_ALIASES.get(direction, direction)
+        canon = directions.canonical(direction)  # ValueError for an unknown one
         s = self._streams.get((bus, canon))
         if s is None:
-            if canon not in packet_fields.DIRECTIONS:
-                raise ValueError(
-                    f"direction must be 'request' or 'reply' ('tx' or 'rx'), not {direction!r}"
-                )
             node, timeouts = self._bus_nodes.get(bus, ("mc", None))
             if timeouts is None:
                 timeouts = self.clock == "virtual"

@@ -48,6 +48,7 @@ from hil.capture.recorder import Recorder
 from hil.engine import link
 from protocol import supervisor
 from protocol.decoder import Decoder, PacketEvent
+from protocol.directions import REPLY, REQUEST
 
 TELEMETRY_BUS = "telemetry"
 TELEMETRY_UART = 2
@@ -117,7 +118,7 @@ class RobotCapture:
 
     def telemetry_request(self, t_ns: int, data: bytes) -> None:
         """Bytes the main board (the harness) put on UART2's RX wire at t_ns."""
-        self._do(self.recorder.raw, TELEMETRY_BUS, "request", t_ns, bytes(data))
+        self._do(self.recorder.raw, TELEMETRY_BUS, REQUEST, t_ns, bytes(data))
 
     def outputs(self, out: link.Outputs) -> None:
         """One exchange's outputs: bus and UART bytes, pin changes, pose records."""
@@ -184,11 +185,11 @@ class RobotCapture:
     def _stream(self, bus: int, sender: int, node: int) -> tuple[str, str]:
         if bus != link.NO_BUS:
             master = sender in (link.SENDER_MASTER, link.SENDER_HOST)
-            return self.bus_names[bus], "request" if master else "reply"
+            return self.bus_names[bus], REQUEST if master else REPLY
         if node == self.supervisor and sender == TELEMETRY_UART:
-            return TELEMETRY_BUS, "reply"
+            return TELEMETRY_BUS, REPLY
         # A UART wired to nothing else: its own stream, decoded with the motor catalogue.
-        return f"{self._node_name(node)}_uart{sender}", "reply"
+        return f"{self._node_name(node)}_uart{sender}", REPLY
 
     def _node_name(self, index: int) -> str:
         """A node's bench name (a record of something else, an engine-side emulator: nodeN)."""
@@ -226,7 +227,7 @@ class RobotCapture:
     def _burst(self, stream: tuple[str, str], t_ns: int, data: bytes) -> None:
         bus, direction = stream
         self.recorder.raw(bus, direction, t_ns, data)
-        if bus == TELEMETRY_BUS and direction == "reply":
+        if bus == TELEMETRY_BUS and direction == REPLY:
             for ev in self._telemetry.feed(data):
                 if isinstance(ev, PacketEvent):
                     self._telemetry_packet(t_ns, ev)

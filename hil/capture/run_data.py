@@ -25,6 +25,7 @@ import numpy as np
 from hil import pins
 from hil.capture import reading
 from hil.capture.recorder import RUN_METADATA
+from protocol.directions import REPLY, REQUEST
 
 MAP_SIZE = 50
 CELL_MM = 100.0
@@ -133,7 +134,7 @@ def load(path: str | Path) -> RunData:
         node_kind = row.node
         if node_kind == "mc":
             node = f"mc{o['id']}"
-            if row.direction == "request":
+            if row.direction == REQUEST:
                 if o["cmd"] == "W":
                     if o["id"] == "0":
                         broadcast_w.append((row.t_ns, o["speed"]))
@@ -148,7 +149,7 @@ def load(path: str | Path) -> RunData:
                 rd.series(node, "current").add(row.t_ns, o["current"])
             if o["cmd"] == "e":
                 rd.series(node, "status").add(row.t_ns, o["status"])
-        elif node_kind == "supervisor" and row.direction == "reply":
+        elif node_kind == "supervisor" and row.direction == REPLY:
             if "x" in o and "y" in o:
                 rd.path_point("odometry", row.t_ns, o["x"], o["y"], o.get("theta"))
             if "cells" in o and "row" in o:

@@ -24,6 +24,7 @@ from pathlib import Path
 import serial
 
 from hil.capture.recorder import Recorder
+from protocol.directions import REPLY
 
 
 @dataclass(frozen=True)
@@ -32,7 +33,7 @@ class PortSpec:
 
     url: str
     bus: str = "mc"
-    direction: str = "reply"
+    direction: str = REPLY
     node: str = "mc"
 
 

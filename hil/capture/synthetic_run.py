@@ -20,6 +20,7 @@ from hil import pins
 from hil.capture.recorder import Recorder
 from protocol import BYTE_NS as PROTOCOL_BYTE_NS
 from protocol.catalog import default as catalog
+from protocol.directions import REPLY, REQUEST
 
 NS = 1_000_000_000
 BYTE_NS = int(PROTOCOL_BYTE_NS)  # one 8N1 character at the catalogue's baud, whole ns
@@ -81,17 +82,17 @@ def write(path: str | Path, *, seed: int = 1, duration_s: float = 3.0) -> Path:
                 w.step(0.001)
             if ms == 50:
                 for nid in wheels:
-                    rec.raw("mc", "request", t, packet(nid, "R"))
-                    rec.raw("mc", "reply", t + 600_000, packet(nid, "R", b"dsPID 1.0"))
+                    rec.raw("mc", REQUEST, t, packet(nid, "R"))
+                    rec.raw("mc", REPLY, t + 600_000, packet(nid, "R", b"dsPID 1.0"))
             for when, speed in ((100, 100), (1000, 600), (2000, 100)):
                 if ms == when:
                     for nid, w in wheels.items():
                         w.setpoint = speed
-                        rec.raw("mc", "request", t, packet(nid, "W", struct.pack(">h", speed)))
+                        rec.raw("mc", REQUEST, t, packet(nid, "W", struct.pack(">h", speed)))
             if ms % 10 == 0:
                 for k, (nid, w) in enumerate(wheels.items()):
                     tq = t + k * 4_000_000
-                    rec.raw("mc", "request", tq, packet(nid, "A"))
+                    rec.raw("mc", REQUEST, tq, packet(nid, "A"))
                     noise = rng.gauss(0.0, 3.0)
                     reply = packet(
                         nid,
@@ -99,7 +100,7 @@ def write(path: str | Path, *, seed: int = 1, duration_s: float = 3.0) -> Path:
                         struct.pack(">hhi", round(w.speed + noise), round(w.current_ma), w.unread),
                     )
                     w.unread = 0
-                    rec.raw("mc", "reply", tq + (5 + len(reply)) * BYTE_NS, reply)
+                    rec.raw("mc", REPLY, tq + (5 + len(reply)) * BYTE_NS, reply)
                     rec.plant(t, f"mc{nid}", speed_mm_s=w.speed, current_ma=w.current_ma)
                     rec.debug_vars(
                         t,
@@ -123,19 +124,19 @@ def write(path: str | Path, *, seed: int = 1, duration_s: float = 3.0) -> Path:
             if ms == 1505:
                 bad = bytearray(packet("1", "W", struct.pack(">h", 600)))
                 bad[-1] ^= 0x5A
-                rec.raw("mc", "request", t + 300_000, b"\x00\xff" + bytes(bad))
+                rec.raw("mc", REQUEST, t + 300_000, b"\x00\xff" + bytes(bad))
                 status["1"] = -1
                 rec.pin(t + 300_000 + len(bad) * BYTE_NS, "mc1", pins.LED2, 1)
                 rec.log(t + 300_000, "mc1: checksum error, LED2 on", level="warning", name="mc1")
             if ms == 1708:
-                rec.raw("mc", "request", t, packet("1", "e"))
+                rec.raw("mc", REQUEST, t, packet("1", "e"))
                 rec.raw(
-                    "mc", "reply", t + 1_000_000, packet("1", "e", struct.pack(">h", status["1"]))
+                    "mc", REPLY, t + 1_000_000, packet("1", "e", struct.pack(">h", status["1"]))
                 )
                 status["1"] = 0
                 rec.pin(t + 1_000_000, "mc1", pins.LED2, 0)
             if ms % 100 == 50:
-                rec.raw("telemetry", "request", t, packet("0", "A"))
+                rec.raw("telemetry", REQUEST, t, packet("0", "A"))
                 reply = packet(
                     "0",
                     "A",
@@ -149,14 +150,14 @@ def write(path: str | Path, *, seed: int = 1, duration_s: float = 3.0) -> Path:
                         rng.randrange(40, 60),
                     ),
                 )
-                rec.raw("telemetry", "reply", t + 2_000_000, reply)
+                rec.raw("telemetry", REPLY, t + 2_000_000, reply)
         t_end = steps * 1_000_000
         for r in range(50):
             tr = t_end + r * 8_000_000
-            rec.raw("telemetry", "request", tr, packet("0", "$", bytes([r])))
+            rec.raw("telemetry", REQUEST, tr, packet("0", "$", bytes([r])))
             cells = bytes(visits[r][2 * i] | (visits[r][2 * i + 1] << 4) for i in range(25))
             rec.raw(
-                "telemetry", "reply", tr + 6_000_000, packet("0", "$", bytes([r, 25, 25]) + cells)
+                "telemetry", REPLY, tr + 6_000_000, packet("0", "$", bytes([r, 25, 25]) + cells)
             )
         rec.verdict(t_end + 400_000_000, "step_response", "pass", "synthetic data")
         rec.log(t_end + 400_000_000, "synthetic run end", name="harness")

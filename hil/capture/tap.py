@@ -40,8 +40,8 @@ import serial
 
 from hil.capture.recorder import Recorder
 from hil.capture.serial_capture import open_port
+from protocol.directions import REPLY, REQUEST  # client -> port, port -> client
 
-REQUEST, REPLY = "request", "reply"  # client -> port, port -> client
 LOG_NAME = "tap"  # the /log lines' name (client opened / closed the pty)
 # Bytes held for a client that has the pty open but does not read; beyond this the oldest go.
 MAX_PENDING = 1 << 20

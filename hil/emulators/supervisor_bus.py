@@ -27,6 +27,7 @@ from hil.targets.observer import Observers
 from protocol.catalog import default as default_catalog
 from protocol.commands import decode_payload
 from protocol.decoder import Decoder, ErrorEvent, PacketEvent
+from protocol.directions import REPLY, REQUEST, SHORT
 from protocol.nodes import mc as mc_payloads
 from protocol.packet import Packet, byte_repr
 
@@ -101,7 +102,7 @@ class Transaction:
         """The reply decoded with the catalogue (None without a reply)."""
         if self.reply_packet is None:
             return None
-        return decode_payload("mc", self.reply_packet.cmd, self.reply_packet.data, "reply")
+        return decode_payload("mc", self.reply_packet.cmd, self.reply_packet.data, REPLY)
 
 
 @dataclass(slots=True)
@@ -109,12 +110,13 @@ class TrafficRecord:
     """One line of the bus log: a packet sent or received, or a receive error."""
 
     t_ns: int
-    direction: str  # "tx" supervisor -> controllers, "rx" return wire, "!" a bus note
+    direction: str  # REQUEST supervisor -> controllers, REPLY the return wire, "!" a bus note
     text: str
 
     def format(self) -> str:
-        """'  12.345 ms  tx  @1 W set_speed speed=300 mm/s'."""
-        return f"{self.t_ns / 1e6:10.3f} ms  {self.direction:2}  {self.text}"
+        """'  12.345 ms  tx  @1 W set_speed speed=300 mm/s' (tx: a request, rx: a reply)."""
+        mark = SHORT.get(self.direction, self.direction)
+        return f"{self.t_ns / 1e6:10.3f} ms  {mark:2}  {self.text}"
 
 
 def describe_packet(pkt: Packet, direction: str) -> str:
@@ -343,10 +345,10 @@ class SupervisorBus:
         tr.sent_ns = t
         tr.end_ns = t + self.byte_ns(len(raw))
         self._line_free_ns = tr.end_ns
-        text = describe_packet(tr.packet, "request") if tr.raw is None else f"raw {raw.hex()}"
-        self.log.append(TrafficRecord(t, "tx", text))
+        text = describe_packet(tr.packet, REQUEST) if tr.raw is None else f"raw {raw.hex()}"
+        self.log.append(TrafficRecord(t, REQUEST, text))
         if self.observers:
-            self.observers.on_bytes(t, self.bus_name, "tx", raw)
+            self.observers.on_bytes(t, self.bus_name, REQUEST, raw)
 
     def _finish(self, tr: Transaction) -> None:
         tr.done = True
@@ -411,14 +413,14 @@ class SupervisorBus:
             merged.append([t, mc, b])
         if merged and self.observers:
             # One chunk per window for recorders; the decoder still gets every byte's time.
-            self.observers.on_bytes(merged[0][0] + bt, self.bus_name, "rx",
+            self.observers.on_bytes(merged[0][0] + bt, self.bus_name, REPLY,
                                     bytes(m[2] for m in merged))
         for t, _mc, b in merged:
             self._deliver(t + bt, bytes((b,)), observe=False)  # there once its stop bit is
 
     def _deliver(self, t_ns: int, data: bytes, observe: bool = True) -> None:
         if observe and self.observers:
-            self.observers.on_bytes(t_ns, self.bus_name, "rx", data)
+            self.observers.on_bytes(t_ns, self.bus_name, REPLY, data)
         # The decoder's clock never goes back (a byte's time may precede the last window end).
         t_us = max(t_ns // 1000, self._decoder_us)
         self._decoder_us = t_us
@@ -434,10 +436,10 @@ class SupervisorBus:
                 self._packet(Packet(ev.id, ev.cmd, ev.data), t)
             elif isinstance(ev, ErrorEvent):
                 self.rx_errors.append(ev)
-                self.log.append(TrafficRecord(t, "rx", f"error {ev.code} ({ev.name})"))
+                self.log.append(TrafficRecord(t, REPLY, f"error {ev.code} ({ev.name})"))
 
     def _packet(self, pkt: Packet, t_ns: int) -> None:
-        self.log.append(TrafficRecord(t_ns, "rx", describe_packet(pkt, "reply")))
+        self.log.append(TrafficRecord(t_ns, REPLY, describe_packet(pkt, REPLY)))
         tr = self.current
         if tr is None or pkt.id != tr.packet.id or pkt.cmd != tr.packet.cmd:
             self.unexpected.append(pkt)

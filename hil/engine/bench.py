@@ -80,7 +80,7 @@ class SlaveSpec:
 
     node: str
     uart: int = 1
-    tx_pin: str = "tx"
+    tx_pin: str = pins.TX
 
 
 @dataclass(frozen=True)

@@ -33,6 +33,7 @@ from hil.engine.link import BusByte, Outputs
 from hil.targets.observer import Observers
 from protocol.commands import reply_class
 from protocol.decoder import Decoder, ErrorEvent, PacketEvent
+from protocol.directions import REPLY, REQUEST
 from protocol.packet import Packet
 
 _A, _P = ord("A"), ord("P")
@@ -233,7 +234,7 @@ class EngineBus:
 
     def observed(self, out: Outputs) -> list[tuple[int, str, object]]:
         """What the observers get of one run, (t, kind, payload): "note" texts, and bus bytes
-        in chunks ("tx" at the start of the first byte, "rx" when the first byte of the
+        in chunks (REQUEST at the start of the first byte, REPLY when the first byte of the
         chunk is complete)."""
         events: list[tuple[int, str, object]] = [(t, "note", text) for t, text in
                                                  self._run_notes]
@@ -242,12 +243,12 @@ class EngineBus:
         t0 = 0
         direction = ""
         for b in sorted(r for r in out.bytes if r.bus == 0):
-            d = "tx" if b.sender == link.SENDER_HOST else "rx"
+            d = REQUEST if b.sender == link.SENDER_HOST else REPLY
             if chunk and d != direction:
                 events.append((t0, direction, bytes(chunk)))
                 chunk = []
             if not chunk:
-                t0 = b.start_ns if d == "tx" else b.done_ns
+                t0 = b.start_ns if d == REQUEST else b.done_ns
                 direction = d
             chunk.append(b.byte)
         if chunk:
@@ -282,9 +283,9 @@ class EngineBus:
         if isinstance(ev, PacketEvent):
             pkt = Packet(ev.id, ev.cmd, ev.data)
             if tx:
-                self._log.append(TrafficRecord(t_ns, "tx", describe_packet(pkt, "request")))
+                self._log.append(TrafficRecord(t_ns, REQUEST, describe_packet(pkt, REQUEST)))
                 return
-            self._log.append(TrafficRecord(t_ns, "rx", describe_packet(pkt, "reply")))
+            self._log.append(TrafficRecord(t_ns, REPLY, describe_packet(pkt, REPLY)))
             key = (t_ns, ev.id, ev.cmd)
             if key in self._replies:
                 self._replies.discard(key)
@@ -292,7 +293,7 @@ class EngineBus:
                 self._unexpected.append(pkt)
         elif isinstance(ev, ErrorEvent) and not tx:
             self._rx_errors.append(ev)
-            self._log.append(TrafficRecord(t_ns, "rx", f"error {ev.code} ({ev.name})"))
+            self._log.append(TrafficRecord(t_ns, REPLY, f"error {ev.code} ({ev.name})"))
 
     @property
     def log(self) -> deque[TrafficRecord]:

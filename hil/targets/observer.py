@@ -14,7 +14,8 @@ class RigObserver:
     """Receives the rig's events; every method is optional (the default does nothing)."""
 
     def on_bytes(self, t_ns: int, bus: str, direction: str, data: bytes) -> None:
-        """Bytes on a bus; direction "tx" (supervisor to controllers) or "rx" (the reverse)."""
+        """Bytes on a bus; direction REQUEST (supervisor to controllers) or REPLY (the reverse):
+        protocol/directions.py."""
 
     def on_pin(self, t_ns: int, node: str, pin: str, level: int) -> None:
         """A pin changed (driven by the harness or by the firmware)."""

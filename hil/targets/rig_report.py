@@ -13,6 +13,7 @@ from pathlib import Path
 from typing import TYPE_CHECKING
 
 from hil.emulators.supervisor_bus import TrafficRecord, Transaction, describe_packet
+from protocol.directions import REPLY, REQUEST, SHORT
 
 if TYPE_CHECKING:
     from hil.targets.rig import Rig
@@ -25,15 +26,15 @@ _NO_TIME = " " * 13  # where a line's "  12.345 ms" goes when there is no time
 def request_lines(tr: Transaction, sent_at: int | None = None) -> list[str]:
     """One request as report lines: the request (at `sent_at`, the time the bus's log gives
     it; default its first byte), then its reply, error or state."""
-    text = describe_packet(tr.packet, "request") if tr.raw is None else f"raw {tr.raw.hex()}"
+    text = describe_packet(tr.packet, REQUEST) if tr.raw is None else f"raw {tr.raw.hex()}"
     if tr.sent_ns is None:
-        return [f"{_NO_TIME}  tx  {text}  (queued, not sent when the test ended)"]
-    lines = [TrafficRecord(tr.sent_ns if sent_at is None else sent_at, "tx", text).format()]
+        return [f"{_NO_TIME}  {SHORT[REQUEST]}  {text}  (queued, not sent when the test ended)"]
+    lines = [TrafficRecord(tr.sent_ns if sent_at is None else sent_at, REQUEST, text).format()]
     if tr.reply_packet is not None and tr.reply_ns is not None:
-        reply = describe_packet(tr.reply_packet, "reply")
+        reply = describe_packet(tr.reply_packet, REPLY)
         if tr.error:
             reply += f"  ({tr.error})"
-        lines.append(TrafficRecord(tr.reply_ns, "rx", reply).format())
+        lines.append(TrafficRecord(tr.reply_ns, REPLY, reply).format())
     elif tr.error:  # the bus's log has the note with its time
         lines.append(f"{_NO_TIME}  !   {tr.error}")
     elif tr.reply and not tr.done:
