@@ -40,6 +40,7 @@ import queue
 import struct
 import threading
 from bisect import bisect_right
+from collections.abc import Callable
 from operator import itemgetter
 
 import numpy as np
@@ -88,6 +89,10 @@ _MEAN = supervisor.ReadMeanReply
 _MAP_ROW = supervisor.ReadMapRowReply
 
 
+# One recorder call for the writer thread: the function and its arguments.
+_Job = tuple[Callable[..., object], tuple[object, ...]]
+
+
 class RobotCapture:
     """Feeds a Recorder from a whole-robot bench session's outputs; see the module docstring."""
 
@@ -105,7 +110,7 @@ class RobotCapture:
         self._telemetry = Decoder()  # dsODO's replies, for the odometry pose and map shifts
         self.map_shift: tuple[int, int] | None = None  # (x_shift, y_shift) of the last `$`
         self._pin_names: dict[int, tuple[str, str]] = {}  # node * 256 + pin number -> names
-        self._queue: queue.Queue | None = None
+        self._queue: queue.Queue[_Job | None] | None = None
         self._thread: threading.Thread | None = None
         self._failed: BaseException | None = None
         if threaded:
@@ -130,7 +135,7 @@ class RobotCapture:
 
     def finish(self) -> None:
         """Wait until everything queued is written (threaded); raise what the writer raised."""
-        if self._thread is not None:
+        if self._thread is not None and self._queue is not None:
             self._queue.put(None)
             self._thread.join()
             self._thread = None
@@ -140,15 +145,17 @@ class RobotCapture:
 
     # ------------------------------------------------------------------ the writer
 
-    def _do(self, fn, *args) -> None:
+    def _do(self, fn: Callable[..., object], *args: object) -> None:
         if self._queue is None:
             fn(*args)
         elif self._failed is None:
             self._queue.put((fn, args))
 
     def _work(self) -> None:
+        q = self._queue
+        assert q is not None  # the thread runs only with a queue
         while True:
-            item = self._queue.get()
+            item = q.get()
             if item is None:
                 return
             if self._failed is None:
@@ -160,7 +167,7 @@ class RobotCapture:
     def _outputs(self, out: link.Outputs) -> None:
         # Bursts and poses (few), then the pin changes (many, already in time order) between
         # them: everything reaches the recorder in time order (pins first among equal times).
-        events: list[tuple[int, object, tuple]] = []
+        events: list[tuple[int, Callable[..., object], tuple[object, ...]]] = []
         self._bytes(out, events)
         self._poses(out, events)
         events.sort(key=itemgetter(0))

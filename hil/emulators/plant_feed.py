@@ -10,18 +10,30 @@ bench.
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from typing import Protocol
 
 from hil.emulators.encoder import Encoder, Segment
-from hil.plant import DcMotorPlant, PlantParams
+from hil.plant import DcMotorPlant, PlantParams, PlantState
 
 CURRENT_SENSE_CHANNEL = 1  # AN1 (docs/firmware-contract.md, board wiring)
 NEUTRAL_DUTY = 0.5  # locked anti-phase: 50 % is 0 V
 
 
+class PlantModel(Protocol):
+    """What the readings need of a plant model: DcMotorPlant here, the engine's plant
+    (hil/targets/engine_plant.py) on a simulated bench."""
+
+    @property
+    def state(self) -> PlantState: ...
+
+    @property
+    def wheel_speed_mm_s(self) -> float: ...
+
+
 class PlantReadings:
     """What the rig reads of a plant, whoever steps it (this feed, or the engine's)."""
 
-    plant: DcMotorPlant
+    plant: PlantModel
 
     @property
     def speed_mm_s(self) -> float:

@@ -296,9 +296,11 @@ class SupervisorBus:
         """Digest the controllers' TX bytes and pin changes of the window that ends at t1."""
         if outputs.tx or outputs.pins:
             self._return_wire(outputs)
-        if self._sending:
-            while self._sending and self._sending[0].end_ns <= t1_ns:
-                self._finish(self._sending.pop(0))
+        while self._sending:
+            end = self._sending[0].end_ns  # set when the request went on the wire
+            if end is None or end > t1_ns:
+                break
+            self._finish(self._sending.pop(0))
         self._decoder_us = max(t1_ns // 1000, self._decoder_us)
         ev = self.decoder.advance(self._decoder_us)
         if ev:
@@ -332,7 +334,7 @@ class SupervisorBus:
 
     def _start(self, tr: Transaction, t0_ns: int, inputs: StepInputs) -> None:
         t = max(t0_ns, self._line_free_ns)
-        if self.has_pins and tr.reply:
+        if self.has_pins and tr.reply and tr.mc is not None:
             for line in self.lines:
                 if line.index != tr.mc and line.tx_enable:
                     self.set_pin(t, line.index, TX_ENABLE_PIN, 0)
@@ -372,7 +374,7 @@ class SupervisorBus:
                 # known, and must not be re-sorted by their (arrival) times.
                 self._deliver(t, data)
         # Time-ordered walk over pin changes and bytes, pins first at equal times.
-        items: list[tuple[int, int, int, object]] = []
+        items: list[tuple[int, int, int, int]] = []
         for t, mc, pin, level in outputs.pins:
             if pin == TX_PIN:
                 items.append((t, 0, mc, level))
@@ -446,8 +448,8 @@ class SupervisorBus:
             return
         tr.reply_packet = pkt
         tr.reply_ns = t_ns
-        line = self.lines[tr.mc]
-        if pkt.cmd in (_A, _P):
+        line = self.lines[tr.mc] if tr.mc is not None else None
+        if line is not None and pkt.cmd in (_A, _P):
             try:
                 values = tr.payload().values()
             except Exception as e:  # noqa: BLE001 - a malformed reply is a finding, not a crash

@@ -12,8 +12,9 @@ from __future__ import annotations
 
 import math
 import struct
+from collections.abc import Callable, Iterable
 from dataclasses import dataclass
-from typing import NamedTuple
+from typing import Any, NamedTuple
 
 from hil import pins
 
@@ -564,8 +565,8 @@ class Outputs:
                 got = [PinRecord(t, n, names[(n, k)], st) for t, n, k, st in
                        PIN_REC.iter_unpack(data)]
             else:
-                cls, rec = _REC_TYPES[kind]
-                got = list(map(cls._make, rec.iter_unpack(data)))
+                make, rec = _REC_TYPES[kind]
+                got = list(map(make, rec.iter_unpack(data)))
             self._cache[kind] = got
         return got
 
@@ -615,9 +616,11 @@ class Outputs:
         return last
 
 
-_REC_TYPES = {UART: (BusByte, UART_REC), PWM: (PwmRecord, PWM_REC),
-              PLANT_STEPS: (PlantStep, PLANT_REC), HOST_PINS: (HostPin, HOST_PIN_REC),
-              POSES: (Pose, POSE_REC)}
+# Record kind -> (the record class's constructor from a tuple, its wire layout).
+_REC_TYPES: dict[int, tuple[Callable[[Iterable[Any]], object], struct.Struct]] = {
+    UART: (BusByte._make, UART_REC), PWM: (PwmRecord._make, PWM_REC),
+    PLANT_STEPS: (PlantStep._make, PLANT_REC), HOST_PINS: (HostPin._make, HOST_PIN_REC),
+    POSES: (Pose._make, POSE_REC)}
 _REC_SIZE = {UART: UART_REC.size, PINS: PIN_REC.size, PWM: PWM_REC.size,
              PLANT_STEPS: PLANT_REC.size, HOST_PINS: HOST_PIN_REC.size,
              POSES: POSE_REC.size}
@@ -691,7 +694,7 @@ class Decoder:
 class NodeInfo(NamedTuple):
     """A node loaded: its index, Fcy, device and board."""
 
-    index: int
+    index: int  # type: ignore[assignment]  # the node's index; shadows tuple.index on purpose
     fcy_hz: int
     device: str
     board: str

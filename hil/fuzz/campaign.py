@@ -167,12 +167,13 @@ def run_batch(cfg: Config, indices: list[int]) -> BatchResult:
         target.close()
         if died is None:
             break
-        d, seg = died
-        culprit = _culprit(d, seg)
+        death, seg = died
+        culprit = _culprit(death, seg)
         c = culprit.case
         res.counts.setdefault(c.fault, [0, 0])[0] += 1
-        res.findings.append(Finding(d.kind, f"{c.fault}:{d.kind}", c.index, c.fault,
-                                    [{"check": d.kind, "detail": d.detail, "t_ns": d.t_ns}],
+        res.findings.append(Finding(death.kind, f"{c.fault}:{death.kind}", c.index, c.fault,
+                                    [{"check": death.kind, "detail": death.detail,
+                                      "t_ns": death.t_ns}],
                                     c.to_json(),
                                     [p.case.to_json() for p in planned[:planned.index(culprit)]]))
         res.restarts += 1
@@ -376,8 +377,8 @@ def _reproduce(cfg: Config, result: Result) -> None:
         name = f"{firmware}-{f.signature.replace(':', '-')}-{cfg.seed}-{f.index}.json"
         path = save(cfg.reproducers / name, signature=f.signature, firmware=firmware,
                     node_id=cfg.node_id, seed=cfg.seed, kind=f.kind,
-                    failures=[Failure(**{k: x.get(k, "") if k != "t_ns" else (x.get(k) or 0)
-                                         for k in ("check", "detail", "t_ns")})
+                    failures=[Failure(str(x.get("check", "")), str(x.get("detail", "")),
+                                      int(x.get("t_ns") or 0))
                               for x in f.failures],
                     history=history, case=case)
         f.reproducer = str(path)

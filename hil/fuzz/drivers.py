@@ -16,6 +16,7 @@ from __future__ import annotations
 import signal
 import time
 from dataclasses import dataclass
+from typing import TYPE_CHECKING, Protocol
 
 from hil import pins
 from hil.engine.bench import Bench
@@ -27,6 +28,9 @@ from hil.fuzz.schedule import Segment
 from hil.sim import link as v1
 from hil.targets.base import TargetError
 from protocol import BAUD, Decoder, PacketEvent
+
+if TYPE_CHECKING:
+    from hil.engine.session import NodeHandle
 
 HEARTBEAT_WIDTH_NS = 20 * US
 HEARTBEAT_PHASE_NS = 500 * US  # pulses at 0.5 ms + k ms: away from the case boundaries
@@ -76,6 +80,18 @@ class Session:
     heartbeat_phase_ns: int
 
 
+class FuzzTarget(Protocol):
+    """What a campaign and a replay drive: SimDriver or SerialDriver."""
+
+    kind: str
+
+    def open(self) -> Session: ...
+
+    def run(self, seg: Segment) -> Observation: ...
+
+    def close(self) -> None: ...
+
+
 def firmware_name(name: str) -> str:
     """A firmware name, the executable names of older reproducers mapped to node names
     (dspid_sim -> dspid, dspid_sim_mutant_x -> dspid_mutant_x)."""
@@ -104,7 +120,7 @@ class SimDriver:
                                   timing=self.timing)
         self.target = SimTarget(bench=self.bench, timeout_s=timeout_s)
         self.capabilities = self.target.capabilities
-        self.node = None
+        self.node: NodeHandle | None = None
 
     @property
     def description(self) -> str:
@@ -177,6 +193,8 @@ class SimDriver:
     def run(self, seg: Segment) -> Observation:
         """Queue the segment's inputs, run to its end, collect the outputs."""
         node = self.node
+        if node is None:
+            raise TargetError("run() before open(): the fuzz target is not open")
         gaps: list[tuple[int, int]] = []
         for p in seg.cases:
             s = p.case.start_ns
@@ -202,6 +220,8 @@ class SimDriver:
         k = -((-(t0 - HEARTBEAT_PHASE_NS)) // period)
         t = k * period + HEARTBEAT_PHASE_NS
         node = self.node
+        if node is None:
+            raise TargetError("the fuzz target is not open")
         gaps.sort()
         g = 0
         while t < t1:

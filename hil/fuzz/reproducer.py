@@ -25,7 +25,7 @@ from pathlib import Path
 
 from hil.fuzz.case import Case, HeartbeatGap, HoldRx, Send, StallMain, shifted
 from hil.fuzz.ddmin import ddmin
-from hil.fuzz.drivers import TargetDied
+from hil.fuzz.drivers import FuzzTarget, TargetDied
 from hil.fuzz.fault import GenContext
 from hil.fuzz.model import Ambiguous, FirmwareModel
 from hil.fuzz.oracle import Judge, Verdict
@@ -66,7 +66,7 @@ class Outcome:
             f"{f.check}: {f.detail}" for f in self.verdict.failures)
 
 
-def replay(make_target: Callable[[], object], ctx: GenContext, cases: list[Case]) -> Outcome:
+def replay(make_target: Callable[[], FuzzTarget], ctx: GenContext, cases: list[Case]) -> Outcome:
     """Run cases (copies) on a fresh target; judge the last."""
     cases = [copy.deepcopy(c) for c in cases]
     target = make_target()
@@ -98,7 +98,7 @@ def replay(make_target: Callable[[], object], ctx: GenContext, cases: list[Case]
         target.close()
 
 
-def minimise(make_target: Callable[[], object], ctx: GenContext, history: list[Case],
+def minimise(make_target: Callable[[], FuzzTarget], ctx: GenContext, history: list[Case],
              case: Case, kind: str, check: str, budget: int = 300) -> tuple[list[Case], Case]:
     """The smallest history and case that still fail the same way."""
     calls = [0]
@@ -131,8 +131,11 @@ def minimise(make_target: Callable[[], object], ctx: GenContext, history: list[C
                 return Send(a.t, bytes(a.data[k] for k in keep),
                             bytes(a.flags[k] for k in keep) if a.flags else b"", a.role)
 
-            keep = ddmin(idx, lambda k, i=i, f=send_of: fails(
-                history, with_injection(case, inject[:i] + [f(k)] + inject[i + 1:])), budget // 4)
+            def fails_with(k: list[int], i: int = i, f: Callable[[list[int]], Send] = send_of
+                           ) -> bool:
+                return fails(history, with_injection(case, inject[:i] + [f(k)] + inject[i + 1:]))
+
+            keep = ddmin(idx, fails_with, budget // 4)
             inject[i] = send_of(keep)
     # the times: move each action as early as the failure allows
     for i, a in enumerate(list(inject)):

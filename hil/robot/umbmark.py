@@ -507,6 +507,12 @@ def report_table(before: UmbmarkResult, after: UmbmarkResult) -> str:
     return "\n".join(lines) + "\n"
 
 
+def _xy(path: list[Point] | None) -> tuple[list[float], list[float]]:
+    """The x and the y values of a polyline, for plotting (none for a run without paths)."""
+    pts = path or []
+    return [p[0] for p in pts], [p[1] for p in pts]
+
+
 def _first_with_path(runs: Sequence[RunResult], direction: str) -> RunResult | None:
     for r in runs:
         if r.direction == direction and r.path_true is not None and r.path_odo is not None:
@@ -568,15 +574,15 @@ def render_report(
             ax = fig.add_subplot(grid[1, col])
             run_b, run_a = paths[d]
             if run_b is not None:
-                ax.plot(*zip(*run_b.path_odo, strict=True), color="0.2", linestyle="--",
+                ax.plot(*_xy(run_b.path_odo), color="0.2", linestyle="--",
                         zorder=3, label="odometry (believed)")
-                ax.plot(*zip(*run_b.path_true, strict=True), color="tab:orange",
+                ax.plot(*_xy(run_b.path_true), color="tab:orange",
                         label=f"true, before (run {run_b.index})")
             if run_a is not None:
                 if run_b is None:
-                    ax.plot(*zip(*run_a.path_odo, strict=True), color="0.2", linestyle="--",
+                    ax.plot(*_xy(run_a.path_odo), color="0.2", linestyle="--",
                             zorder=3, label="odometry (believed)")
-                ax.plot(*zip(*run_a.path_true, strict=True), color="tab:green",
+                ax.plot(*_xy(run_a.path_true), color="tab:green",
                         label=f"true, after (run {run_a.index})")
             ax.scatter([0.0], [0.0], marker="s", color="k", label="start")
             ax.set_xlabel("x (mm)")

@@ -13,6 +13,7 @@ import os
 from collections.abc import Callable
 from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass, replace
+from typing import Any
 
 from hil.engine import link
 from hil.engine.bench import Bench, BenchError, RobotParams
@@ -65,7 +66,8 @@ class Campaign:
         b = Bench.load(self.bench)
         if b.robot is None:
             raise BenchError(f"bench {self.bench!r} has no [robot]")
-        robot = replace(b.robot, params=self.robot, seed=run_seed, **dict(self.overrides))
+        overrides: dict[str, Any] = dict(self.overrides)  # float fields, checked by RobotSpec
+        robot = replace(b.robot, params=self.robot, seed=run_seed, **overrides)
         return replace(b, robot=robot)
 
 

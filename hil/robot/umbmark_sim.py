@@ -51,6 +51,8 @@ class _Robot:
         self.odometry = odometry
         self.step = int(counts_per_step)
         self.slip = float(slip_per_count)
+        if self.slip > 0.0 and rng is None:
+            raise ValueError("slip_per_count > 0 needs rng (a seeded numpy Generator)")
         self.rng = rng
         self.every = max(1, int(path_every))
         self.true = (0.0, 0.0, 0.0)
@@ -93,7 +95,7 @@ class _Robot:
         a = self.actual
         d_r = dn_r * a.ksp_right
         d_l = dn_l * a.ksp_left
-        if self.slip > 0.0:
+        if self.slip > 0.0 and self.rng is not None:  # __init__ refuses slip without rng
             for d, dn in ((d_r, dn_r), (d_l, dn_l)):
                 scale = self.slip / np.sqrt(np.maximum(np.abs(dn), 1))
                 d *= 1.0 + scale * self.rng.standard_normal(d.shape[0])
@@ -131,10 +133,10 @@ class _Robot:
         self._apply(dn_r[:k], dn_l[:k], (ox[:k], oy[:k], oth[:k]))
 
     def paths(self) -> tuple[list[Point], list[Point]]:
-        return tuple(
-            [(float(px), float(py)) for px, py in np.concatenate(segments)]
-            for segments in (self.path_true, self.path_odo)
-        )
+        def points(segments: list[np.ndarray]) -> list[Point]:
+            return [(float(px), float(py)) for px, py in np.concatenate(segments)]
+
+        return points(self.path_true), points(self.path_odo)
 
 
 def drive_square(

@@ -70,6 +70,8 @@ class EngineEncoder:
 class EnginePlant(PlantReadings):
     """The plant of one controller of a simulated bench (PlantFeed's interface)."""
 
+    plant: EnginePlantModel
+
     def __init__(self, target, index: int, params: PlantParams) -> None:
         self.target = target
         self.index = index
