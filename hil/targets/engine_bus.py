@@ -167,8 +167,8 @@ class EngineBus:
 
     def digest(self, out: Outputs) -> None:
         """Take in one run's records: finished transactions, pins, contention, traffic."""
-        for t in out.txns:
-            self._done(t)
+        for txn in out.txns:
+            self._done(txn)
         for t, _b, slaves in out.contentions:
             self.contentions.append((t, slaves))
             self._note(t, "bus contention: TX of " + " and ".join(self.lines[i].name
@@ -194,6 +194,7 @@ class EngineBus:
         self.lines[mc].tx_driven = level
 
     def _done(self, t: link.TxnDone) -> None:
+        tr: Transaction | None
         if t.poll:
             tr = Transaction(Packet.trusted(t.req_id, t.req_cmd), t.mc, True,
                              self.reply_timeout_ms)
@@ -207,8 +208,8 @@ class EngineBus:
         tr.done = True
         if t.status == link.TXN_TIMEOUT:
             tr.error = f"no reply within {tr.timeout_ms} ms"
-            self._note(t.done_ns, f"{describe_packet(tr.packet, 'request')}: {tr.error}")
-        elif t.status == link.TXN_OK:
+            self._note(t.done_ns, f"{describe_packet(tr.packet, REQUEST)}: {tr.error}")
+        elif t.status == link.TXN_OK and t.reply_id is not None and t.reply_cmd is not None:
             tr.reply_packet = Packet.trusted(t.reply_id, t.reply_cmd, t.reply_data)
             tr.reply_ns = t.done_ns
             self._replies.add((t.done_ns, t.reply_id, t.reply_cmd))
@@ -216,6 +217,8 @@ class EngineBus:
         self.history.append(tr)
 
     def _reply_values(self, tr: Transaction, t: link.TxnDone) -> None:
+        if tr.mc is None:  # a broadcast has no reply to count
+            return
         line = self.lines[tr.mc]
         data = t.reply_data
         try:

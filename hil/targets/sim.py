@@ -70,7 +70,7 @@ class SimTarget(Target):
         self.bus: EngineBus | None = None
         self.plants: list[EnginePlant] = []
         self.heartbeat: EngineHeartbeat | None = None
-        self._plant = "rino"
+        self._plant: str | None = "rino"
         self._hb = Heartbeat()
         self._observe = False
         self._observers: Observers | None = None
@@ -78,7 +78,7 @@ class SimTarget(Target):
         self._prequeue: list[bytes] = []
 
     @property
-    def capabilities(self) -> frozenset[str]:
+    def capabilities(self) -> frozenset[str]:  # type: ignore[override]  # an attribute elsewhere
         """Everything, but the plant and the analog inputs exclude each other: a bench with
         plants owns AN1, a bench without lets the harness drive it."""
         caps = {*ALL_CAPABILITIES, BENCH}
@@ -131,13 +131,15 @@ class SimTarget(Target):
         if self._bench is None:
             self.prepare(plant=self._plant, heartbeat=self._hb, observe_plants=self._observe,
                          observers=self._observers)
+        bench = self._bench
+        assert bench is not None  # prepare() made it
         try:
-            self.session = BenchSession.start(self._bench, timeout_s=self.timeout_s,
-                                              observe_plants=self._observe)
+            session = self.session = BenchSession.start(bench, timeout_s=self.timeout_s,
+                                                        observe_plants=self._observe)
         except (SimError, BenchError) as e:
             raise TargetError(f"{self.description}: {e}") from e
         for frame in self._prequeue:
-            self.session.engine.queue(frame)
+            session.engine.queue(frame)
         self._prequeue.clear()
 
     def _close_target(self) -> None:
@@ -158,9 +160,16 @@ class SimTarget(Target):
         else:
             self.session.engine.queue(frame)
 
+    @property
+    def _live(self) -> BenchSession:
+        """The running bench session; TargetError while the target is not open."""
+        if self.session is None:
+            raise TargetError(f"target {self.description!r} is not open")
+        return self.session
+
     def node(self, mc: int) -> NodeHandle:
         """The node of controller `mc` (0-based): its inputs and outputs, one by one."""
-        return self.session.nodes[mc]
+        return self._live.nodes[mc]
 
     def run(self, until_ns: int, *, txn: int | None = None, check_ns: int = NS_PER_MS,
             conds: list[Condition] | None = None) -> Outputs:
@@ -169,10 +178,10 @@ class SimTarget(Target):
         if not self._open:
             raise TargetError(f"target {self.description!r} is not open")
         wanted = [*(conds or ()), *((TxnDone(txn),) if txn is not None else ())]
-        conds = [c.encode() for c in wanted] or None
+        frames = [c.encode() for c in wanted] or None
         try:
-            out = self.session.run_until(until_ns, conds, check_ns if conds else 0,
-                                         keep=False)
+            out = self._live.run_until(until_ns, frames, check_ns if frames else 0,
+                                       keep=False)
         except SimCrashed as e:
             raise TargetError(str(e)) from e
         except SimError as e:
@@ -208,14 +217,15 @@ class SimTarget(Target):
 
     def _node_read(self, mc: int, fn):
         try:
-            return fn(self.session.nodes[mc])
+            return fn(self._live.nodes[mc])
         except SimCrashed as e:
             raise TargetError(str(e)) from e
 
     def plant_counts_out_after(self, node: int, window: int) -> int:
         """The encoder's counts out at the end of `window` (from the engine's history)."""
-        obj, out = self.session.engine.exchange(link.plant_query(node, window),
-                                                link.PLANT_INFO)
+        obj, out = self._live.engine.exchange(link.plant_query(node, window), link.PLANT_INFO)
         if out.errors:
             raise ValueError(out.errors[0].text)
-        return obj[2]
+        if not isinstance(obj, tuple):
+            raise TargetError(f"the engine answered a plant query with {obj!r}")
+        return int(obj[2])
