@@ -22,6 +22,7 @@ corrupted, a wheel-speed scale error, silence), which go out with the next run
 
 from __future__ import annotations
 
+import builtins
 import math
 
 from hil.engine import link
@@ -46,9 +47,9 @@ STATE_NAMES = v1.PIN_STATES
 class NodeHandle:
     """One node of a running bench: its inputs (queued until the next run) and what it did."""
 
-    def __init__(self, session: BenchSession, index: int, name: str, firmware: str,
+    def __init__(self, session: BenchSession | None, index: int, name: str, firmware: str,
                  info: link.NodeInfo) -> None:
-        self.session = session
+        self._session = session  # None while BenchSession.start builds the bench
         self.index = index
         self.name = name
         self.firmware = firmware
@@ -60,6 +61,17 @@ class NodeHandle:
 
     def __repr__(self) -> str:
         return f"<NodeHandle {self.name} ({self.firmware})>"
+
+    @property
+    def session(self) -> BenchSession:
+        """The bench session this node belongs to."""
+        if self._session is None:
+            raise SimError(f"node {self.name}: its bench has not started yet")
+        return self._session
+
+    @session.setter
+    def session(self, session: BenchSession) -> None:
+        self._session = session
 
     @property
     def hello(self) -> Hello:
@@ -177,7 +189,7 @@ class NodeHandle:
 
     # ------------------------------------------------------------------ outputs
 
-    def uart_bytes(self, since_ns: int = 0) -> bytes:
+    def uart_bytes(self, since_ns: int = 0) -> builtins.bytes:
         """Every byte this node transmitted (at or after since_ns)."""
         return bytes(e.byte for e in self.events if isinstance(e, UartTx) and e.t_ns >= since_ns)
 
@@ -230,7 +242,8 @@ class NodeHandle:
         for node, kind, payload in out.node_frames:
             if node == i and kind in (v1.TRAP, v1.HANG, v1.RESET_EVENT):
                 ev = v1.decode(kind, payload)
-                got.append((ev.t_ns, 3, ev))
+                if isinstance(ev, Trap | v1.Hang | v1.Reset):
+                    got.append((ev.t_ns, 3, ev))
         got.sort(key=lambda x: (x[0], x[1]))
         self._events.extend(g[2] for g in got)
 
@@ -253,6 +266,8 @@ class EmulatorHandle:
     def state(self) -> McEmuState:
         """Its state now (ID, setpoint, speed, counts, status, hook counters, ...)."""
         obj, _out = self.session.engine.exchange(link.mcemu_query(self.index), link.MCEMU_INFO)
+        if not isinstance(obj, McEmuState):
+            raise SimError(f"{self.name}: the engine answered a state query with {obj!r}")
         return obj
 
     @property
@@ -307,7 +322,7 @@ class EmulatorHandle:
         self._pending.clear()
         return self._bytes
 
-    def uart_bytes(self, since_ns: int = 0) -> bytes:
+    def uart_bytes(self, since_ns: int = 0) -> builtins.bytes:
         """The bytes it sent (those that started at or after since_ns)."""
         return bytes(b.byte for b in self.bytes if b.start_ns >= since_ns)
 
@@ -463,6 +478,8 @@ class BenchSession:
         self._need_robot("pose()")
         self.check_alive()
         obj, _out = self.engine.exchange(link.pose_query(), link.POSE_INFO)
+        if not isinstance(obj, Pose):
+            raise SimError(f"the engine answered a pose query with {obj!r}")
         return obj
 
     def place_obstacle(self, x_mm: float, y_mm: float, r_mm: float) -> None:
@@ -553,14 +570,15 @@ def _wire(bench: Bench, eng: EngineProcess) -> None:
                                            (s.partition(".") for s in net.sinks)]))
     if bench.robot is not None:  # after the plants (or emulators): it is made of two of them
         r = bench.robot
-        p = r.resolved()
+        rp = r.resolved()
         x0, y0, theta0_deg = r.start
+        sensor = r.sensor_node if r.sensor else None
         eng.queue(link.robot(
-            idx(r.left), idx(r.right), wheel_diameter_left_mm=p.wheel_diameter_left_mm,
-            wheel_diameter_right_mm=p.wheel_diameter_right_mm, wheelbase_mm=p.wheelbase_mm,
-            slip_sigma=p.slip_sigma, floor_sigma_mm=p.floor_sigma_mm, seed=p.seed,
+            idx(r.left), idx(r.right), wheel_diameter_left_mm=rp.wheel_diameter_left_mm,
+            wheel_diameter_right_mm=rp.wheel_diameter_right_mm, wheelbase_mm=rp.wheelbase_mm,
+            slip_sigma=rp.slip_sigma, floor_sigma_mm=rp.floor_sigma_mm, seed=rp.seed,
             record_ms=r.record_ms, start=(x0, y0, math.radians(theta0_deg)),
-            sensor_node=idx(r.sensor_node) if r.sensor else None, sensor_pin=r.sensor_pin,
-            sensor_range_mm=p.sensor_range_mm, sensor_offset_mm=p.sensor_offset_mm,
-            sensor_half_angle_rad=math.radians(p.sensor_half_angle_deg)))
+            sensor_node=idx(sensor) if sensor is not None else None, sensor_pin=r.sensor_pin,
+            sensor_range_mm=rp.sensor_range_mm, sensor_offset_mm=rp.sensor_offset_mm,
+            sensor_half_angle_rad=math.radians(rp.sensor_half_angle_deg)))
     # Errors in the wiring come back with START.
