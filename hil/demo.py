@@ -42,7 +42,7 @@ from protocol import supervisor
 DEFAULT_OUT = Path("out/demo")
 
 
-def _capture(out: Path, target_desc: str, scenario: str) -> RigObserver:
+def _capture(out: Path, target_desc: str, scenario: str) -> CaptureObserver:
     return CaptureObserver(out / "run.mcap", metadata={"target": target_desc, "scenario": scenario})
 
 
@@ -61,6 +61,8 @@ def plot_run(rig: Rig, path: Path, title: str) -> Path:
     import matplotlib.pyplot as plt
 
     tr = rig.trace
+    if tr is None:
+        raise ValueError("plot_run needs the trace of a rig made with trace=True")
     n = len(rig.mcs)
     fig, axes = plt.subplots(n, 1, figsize=(10, 3.2 * n), sharex=True, squeeze=False)
     for i, mc in enumerate(rig.mcs):
@@ -121,7 +123,7 @@ def run(
     out.mkdir(parents=True, exist_ok=True)
     opts = ({"bench": bench} if bench else {"mcs": scenario.mcs}) if target_spec == "sim" else {}
     target = make_target(target_spec, **opts)
-    observers = []
+    observers: list[RigObserver] = []
     cap = _capture(out, target.description, scenario.name) if capture else None
     if cap is not None:
         observers.append(cap)
@@ -471,10 +473,10 @@ def plot_robot(path: Path, facts: RobotRun) -> Path:
     fig = plt.figure(figsize=(9, 9.4))
     ax = fig.add_axes((0.09, 0.06, 0.88, 0.86))
     # One mesh draws the cells and their edges (the 10 cm grid).
-    xe = x0 + cell * np.arange(n_x + 1)
-    ye = y0 + cell * np.arange(n_y + 1)
-    ax.pcolormesh(xe, ye, cells_grid, cmap=_map_colours(), vmin=-0.5, vmax=15.5, edgecolors="0.88",
-                  linewidth=0.2, zorder=0)
+    x_edges = x0 + cell * np.arange(n_x + 1)
+    y_edges = y0 + cell * np.arange(n_y + 1)
+    ax.pcolormesh(x_edges, y_edges, cells_grid, cmap=_map_colours(), vmin=-0.5, vmax=15.5,
+                  edgecolors="0.88", linewidth=0.2, zorder=0)
     for j, i in zip(*np.nonzero(cells_grid), strict=True):
         ax.text(x0 + (i + 0.5) * cell, y0 + (j + 0.5) * cell, str(int(cells_grid[j, i])),
                 ha="center", va="center", fontsize=3.5, color="0.15", zorder=2)
