@@ -32,10 +32,15 @@ import math
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 from hil import fixtures, schemas
 from hil.report import Limits, LimitSet, Measurement, Record, load_limit_file
 from hil.targets.rig import Rig
+
+if TYPE_CHECKING:
+    from hil.emulators.heartbeat import Heartbeat
+    from hil.targets.engine_plant import EngineHeartbeat
 
 SCENARIOS_DIR = fixtures.directory("scenarios")
 WAIT_CHUNK_MS = 50  # progress-bar granularity
@@ -328,12 +333,20 @@ def _load_step(run: Run, s: dict) -> None:
         mc.plant.load_step(run.rig.window, None if ohms == "open" else float(ohms))
 
 
+def _heartbeat(run: Run, step: str) -> Heartbeat | EngineHeartbeat:
+    hb = run.rig.heartbeat
+    if hb is None:
+        raise ScenarioError(f"{step}: {run.rig.target.description} has no heartbeat to stop "
+                            "or resume (it needs the pins capability)")
+    return hb
+
+
 def _heartbeat_stop(run: Run, s: dict) -> None:
-    run.rig.heartbeat.stop()
+    _heartbeat(run, "heartbeat_stop").stop()
 
 
 def _heartbeat_resume(run: Run, s: dict) -> None:
-    run.rig.heartbeat.resume()
+    _heartbeat(run, "heartbeat_resume").resume()
 
 
 def _encoder_glitch(run: Run, s: dict) -> None:

@@ -18,6 +18,7 @@ from protocol.nodes import mc as cmds
 
 if TYPE_CHECKING:
     from hil.emulators.plant_feed import PlantFeed
+    from hil.targets.engine_plant import EnginePlant
     from hil.targets.rig import Rig
 
 
@@ -134,7 +135,7 @@ class MotorController:
         return self.rig.duty[self.index]
 
     @property
-    def plant(self) -> PlantFeed:
+    def plant(self) -> PlantFeed | EnginePlant:
         """The plant this controller drives."""
         self.rig.target.require(PLANT)
         if not self.rig.feeds:

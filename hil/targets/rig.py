@@ -19,6 +19,7 @@ from __future__ import annotations
 from collections import deque
 from collections.abc import Callable
 from dataclasses import dataclass, field
+from typing import TYPE_CHECKING, cast
 
 from hil import pins
 from hil.emulators.heartbeat import HEARTBEAT_PIN, Heartbeat
@@ -44,8 +45,14 @@ from hil.targets.base import (
     TargetError,
     UartFault,
 )
+from hil.targets.engine_bus import EngineBus
+from hil.targets.engine_plant import EnginePlant
 from hil.targets.motor_controller import MotorController
 from hil.targets.observer import Observers, RigObserver
+
+if TYPE_CHECKING:
+    from hil.targets.engine_plant import EngineHeartbeat
+    from hil.targets.sim import SimTarget
 
 HBRIDGE_PIN = pins.HBRIDGE
 LOG_SIZE = 200_000
@@ -105,13 +112,23 @@ class Rig:
         self.engine = target.has(BENCH)
         self.observers = Observers(observers)
         n = target.mc_count
+        # The bus, plants and heartbeat: the engine's on a simulated bench (BENCH), else the
+        # Python emulators stepped window by window.
+        self.bus: SupervisorBus | EngineBus
+        self.feeds: list[PlantFeed] | list[EnginePlant]
+        self.heartbeat: Heartbeat | EngineHeartbeat | None
+        self._engine_plants: list[EnginePlant] = []
+        self._plant_feeds: list[PlantFeed] = []
         if self.engine:
-            target.prepare(plant=plant if target.has(PLANT) else None, heartbeat=heartbeat,
-                           observe_plants=trace or bool(self.observers),
-                           observers=self.observers)
-            self.bus = target.bus
-            self.feeds = list(target.plants)
-            self.heartbeat = target.heartbeat
+            sim = self._sim
+            sim.prepare(plant=plant if target.has(PLANT) else None, heartbeat=heartbeat,
+                        observe_plants=trace or bool(self.observers),
+                        observers=self.observers)
+            if sim.bus is None:
+                raise TargetError(f"{target.description}: prepare() made no bus")
+            self.bus = sim.bus
+            self.feeds = self._engine_plants = list(sim.plants)
+            self.heartbeat = sim.heartbeat
         else:
             self.bus = SupervisorBus(
                 n,
@@ -121,7 +138,7 @@ class Rig:
                 reply_timeout_ms=target.reply_timeout_ms,
                 rx_timeout_ms=target.rx_timeout_ms,
             )
-            self.feeds: list[PlantFeed] = (
+            self.feeds = self._plant_feeds = (
                 [PlantFeed.from_params(plant) for _ in range(n)]
                 if plant and target.has(PLANT) else []
             )
@@ -150,6 +167,26 @@ class Rig:
         self._extra: list[Callable[[int, StepInputs], None]] = []
         self._faults: list[UartFault] = []
         self._holds: list[IrqHold] = []
+
+    @property
+    def _sim(self) -> SimTarget:
+        """The target as the engine's: BENCH is the capability of the target that runs the
+        bus, plants and heartbeat itself (hil/targets/sim.py), and only it has it."""
+        return cast("SimTarget", self.target)
+
+    @property
+    def _engine_bus(self) -> EngineBus:
+        bus = self.bus
+        if not isinstance(bus, EngineBus):
+            raise TargetError(f"{self.target.description}: not a simulated bench's bus")
+        return bus
+
+    @property
+    def _window_bus(self) -> SupervisorBus:
+        bus = self.bus
+        if not isinstance(bus, SupervisorBus):
+            raise TargetError(f"{self.target.description}: its bench runs the bus itself")
+        return bus
 
     # ------------------------------------------------------------------ life cycle
 
@@ -244,7 +281,7 @@ class Rig:
         if not self.target.is_open:
             self.target.open()
         self._engine_run((start + timeout_ms) * NS_PER_MS, conds=[cond])
-        sync = self.target.session.last_sync
+        sync = self._sim._live.last_sync
         if sync is None or not sync.met:
             raise RigTimeout(f"{what or cond}: not true after {timeout_ms} ms")
         return self.window - start
@@ -257,7 +294,7 @@ class Rig:
         start = self.window
         if not self.target.is_open:
             self.target.open()
-        self._engine_run((start + timeout_ms) * NS_PER_MS, txn=self.bus.seq_of(tr))
+        self._engine_run((start + timeout_ms) * NS_PER_MS, txn=self._engine_bus.seq_of(tr))
         if not tr.done:
             raise RigTimeout(f"{what or 'condition'}: not done after {timeout_ms} ms")
         return self.window - start
@@ -290,7 +327,7 @@ class Rig:
         if self.engine:
             if not self.target.is_open:
                 self.target.open()
-            self.target.node(mc).uart_send(bytes(data), [_flag_bits(f) for f in flags], at=t)
+            self._sim.node(mc).uart_send(bytes(data), [_flag_bits(f) for f in flags], at=t)
             return
         self._faults.append(UartFault(mc, t, bytes(data), tuple(flags)))
 
@@ -301,7 +338,7 @@ class Rig:
         if self.engine:
             if not self.target.is_open:
                 self.target.open()
-            self.target.node(mc).hold_irq(irq, t0_ns, t1_ns)
+            self._sim.node(mc).hold_irq(irq, t0_ns, t1_ns)
             return
         self._holds.append(IrqHold(mc, irq, t0_ns, t1_ns))
 
@@ -315,7 +352,7 @@ class Rig:
 
     def _engine_run(self, until_ns: int, txn: int | None = None, conds=None) -> None:
         try:
-            out = self.target.run(until_ns, txn=txn, conds=conds)
+            out = self._sim.run(until_ns, txn=txn, conds=conds)
         finally:
             self.window = self.target.now_ns // NS_PER_MS
         self._digest_engine(out)
@@ -342,7 +379,7 @@ class Rig:
             self.pin_levels[(p.node, p.pin)] = level
             self.pin_log.append((p.t_ns, p.node, p.pin, level))
             if p.pin == pins.TX and p.node < len(self.mcs):
-                self.bus.on_tx_pin(p.node, level)
+                self._engine_bus.on_tx_pin(p.node, level)
             if obs:
                 events.append((p.t_ns, 1, obs.on_pin, (names[p.node], p.pin, level)))
         for h in out.host_pins:
@@ -363,7 +400,8 @@ class Rig:
             self.plant_steps.extend(steps)
         for st in steps:
             t1 = st.t_ns + NS_PER_MS  # the state at the end of the window stepped
-            feed = self.feeds[[f.index for f in self.feeds].index(st.node)]
+            plants = self._engine_plants
+            feed = plants[[f.index for f in plants].index(st.node)]
             speed = st.w / feed.plant.params.gear_ratio * feed.plant.params.wheel_diameter_mm / 2
             if self.trace is not None:
                 self._trace_step(t1, st, speed)
@@ -373,7 +411,7 @@ class Rig:
                                                             st.position_counts, st.duty,
                                                             st.hbridge))))
         if obs:
-            for t, kind, payload in self.bus.observed(out):
+            for t, kind, payload in self._engine_bus.observed(out):
                 if kind == "note":
                     events.append((t, 3, obs.on_note, (self.bus.bus_name, payload)))
                 else:
@@ -384,8 +422,10 @@ class Rig:
 
     def _trace_step(self, t1: int, st, speed: float) -> None:
         tr = self.trace
+        if tr is None:
+            return
         i = st.node
-        if i == self.feeds[0].index:
+        if i == self._engine_plants[0].index:
             tr.t_ms.append(t1 / NS_PER_MS)
         tr.speed[i].append(speed)
         tr.current[i].append(st.current_a * 1000.0)
@@ -429,15 +469,15 @@ class Rig:
         t0 = k * NS_PER_MS
         inp = self._in
         inp.clear()
-        self.bus.begin_window(t0, t0 + NS_PER_MS, inp)
-        feeds = self.feeds
+        self._window_bus.begin_window(t0, t0 + NS_PER_MS, inp)
+        feeds = self._plant_feeds
         if feeds:
             for i, feed in enumerate(feeds):
                 seg, volts = feed.window(k)
                 inp.encoder.append(EncoderMotion(i, t0, seg.counts, NS_PER_MS, seg.channels))
                 inp.adc.append(AnalogLevel(i, t0, CURRENT_SENSE_CHANNEL, volts))
         hb = self.heartbeat
-        if hb is not None:
+        if isinstance(hb, Heartbeat):  # (on a bench the engine beats itself)
             self._heartbeat(hb, k, t0, inp)
         if self._faults:
             inp.uart_faults.extend(self._faults)
@@ -450,7 +490,7 @@ class Rig:
         return inp
 
     def _digest(self, t1: int, out: StepOutputs) -> None:
-        feeds = self.feeds
+        feeds = self._plant_feeds
         if out.pwm:
             for t, i, duty in out.pwm:
                 self.duty[i] = duty
@@ -472,7 +512,7 @@ class Rig:
                 self.notes.append((t, i, text))
                 if self.observers:
                     self.observers.on_note(t, self.mcs[i].name if i >= 0 else "board", text)
-        self.bus.end_window(t1, out)
+        self._window_bus.end_window(t1, out)
         if self.trace is not None and feeds:
             self._sample(t1)
         if self.observers and feeds:
@@ -495,8 +535,10 @@ class Rig:
 
     def _sample(self, t1: int) -> None:
         tr = self.trace
+        if tr is None:
+            return
         tr.t_ms.append(t1 / NS_PER_MS)
-        for i, feed in enumerate(self.feeds):
+        for i, feed in enumerate(self._plant_feeds):
             tr.speed[i].append(feed.speed_mm_s)
             tr.current[i].append(feed.current_ma)
             tr.duty[i].append(feed.duty)
