@@ -162,6 +162,13 @@ def built_firmwares() -> list[str]:
     return sorted(p.stem for p in d.glob("*.so")) if d.is_dir() else []
 
 
+def _sync(obj: object) -> Sync:
+    """The SYNC an exchange answered with; SimError if the engine sent something else."""
+    if not isinstance(obj, Sync):
+        raise SimError(f"the engine answered {obj!r} where a SYNC was due")
+    return obj
+
+
 class EngineProcess:
     """One engine process and its control link."""
 
@@ -182,6 +189,7 @@ class EngineProcess:
             bufsize=0, preexec_fn=child_preexec(),
         )
         self._killed_here = False
+        assert self.proc.stdin is not None and self.proc.stdout is not None  # pipes, above
         self._in = self.proc.stdin.fileno()
         self._out = self.proc.stdout.fileno()
         os.set_blocking(self._out, False)
@@ -206,7 +214,9 @@ class EngineProcess:
     # ------------------------------------------------------------------ plumbing
 
     def _pump_stderr(self) -> None:
-        for raw in iter(self.proc.stderr.readline, b""):
+        stderr = self.proc.stderr
+        assert stderr is not None  # a pipe (spawn)
+        for raw in iter(stderr.readline, b""):
             self._stderr.append(raw.decode(errors="replace").rstrip("\n"))
 
     def stderr_tail(self) -> str:
@@ -335,6 +345,8 @@ class EngineProcess:
                 e = out.errors[0]
                 raise SimLinkError(e.code, e.text)
             if kind == link.NODE_INFO:
+                if not isinstance(obj, link.NodeInfo):
+                    raise SimError(f"add_node {name!r}: the engine answered {obj!r}")
                 self.nodes.append(obj)
                 self.node_names.append(name)
                 return obj
@@ -342,13 +354,14 @@ class EngineProcess:
     def start(self) -> Outputs:
         """Power on; the outputs of the firmwares' start-up (up to their first Idle())."""
         sync, out = self.exchange(link.start(), link.SYNC)
-        self.now_ns = sync.t_ns
+        self.now_ns = _sync(sync).t_ns
         return self._checked(out)
 
     def run(self, until_ns: int, check_ns: int = 0,
             conds: list[bytes] | None = None) -> tuple[Outputs, Sync]:
         """Run to until_ns (or a condition); the outputs and the SYNC."""
-        sync, out = self.exchange(link.run(until_ns, check_ns, conds), link.SYNC)
+        obj, out = self.exchange(link.run(until_ns, check_ns, conds), link.SYNC)
+        sync = _sync(obj)
         self.now_ns = sync.t_ns
         self._checked(out)
         return out, sync
@@ -362,6 +375,8 @@ class EngineProcess:
     def stats(self) -> list[tuple[int, int, int, int]]:
         """Per node: events, ISR calls, Idle() calls, SFR accesses."""
         obj, _ = self.exchange(link.stats(), link.STATS_OUT)
+        if not isinstance(obj, list):
+            raise SimError(f"stats: the engine answered {obj!r}")
         return obj
 
     def close(self) -> int:
@@ -382,7 +397,8 @@ class EngineProcess:
         status = self.proc.wait()
         for f in (self.proc.stdin, self.proc.stdout):
             try:
-                f.close()
+                if f is not None:
+                    f.close()
             except OSError:
                 pass
         return status
