@@ -134,9 +134,11 @@ def test_py_typed_markers_ship_with_both_packages() -> None:
 
 # ------------------------------------------------------------------ one source for the baud
 
-# Python files that may write the protocol's numbers: none (the catalogue is TOML).
-_DUPLICATES = {"57600", "57_600", "173611", "173_611"}
-_C_DUPLICATE = re.compile(r"\b(?:57600|173611)u?l?\b", re.I)
+# The baud rate, a byte's time at it, the instruction clock and the crystal: written only in
+# protocol/catalog.toml (Python reads them from `protocol`, C from proto_catalog.h).
+_DUPLICATES = {"57600", "57_600", "173611", "173_611", "29491200", "29_491_200", "7372800",
+               "7_372_800"}
+_C_DUPLICATE = re.compile(r"\b(?:57600|173611|29491200|7372800)u?l?\b", re.I)
 
 
 def _number_tokens(path: Path) -> list[tuple[int, str]]:
@@ -152,17 +154,17 @@ def _c_code(text: str) -> str:
     return re.sub(r'"(?:\\.|[^"\\])*"', '""', text)
 
 
-def test_no_python_code_writes_the_baud_rate_or_a_byte_time() -> None:
+def test_no_python_code_writes_the_baud_rate_a_byte_time_or_the_clock() -> None:
     offenders = []
     for d in ("hil", "tests", "bench", "fixtures", "protocol"):
         for path in sorted((ROOT / d).rglob("*.py")):
             for line, num in _number_tokens(path):
                 if num in _DUPLICATES:
                     offenders.append(f"{path.relative_to(ROOT)}:{line}: {num}")
-    assert not offenders, "use protocol.BAUD / protocol.BYTE_NS:\n" + "\n".join(offenders)
+    assert not offenders, "use protocol.BAUD / BYTE_NS / FCY_HZ:\n" + "\n".join(offenders)
 
 
-def test_no_c_code_writes_the_baud_rate() -> None:
+def test_no_c_code_writes_the_baud_rate_or_the_clock() -> None:
     generated = ROOT / "firmware" / "common" / "proto_catalog.h"
     offenders = []
     for path in sorted((ROOT / "firmware").rglob("*.[ch]")):
@@ -172,7 +174,8 @@ def test_no_c_code_writes_the_baud_rate() -> None:
         for i, line in enumerate(code.splitlines(), 1):
             if _C_DUPLICATE.search(line):
                 offenders.append(f"{path.relative_to(ROOT)}:{i}")
-    assert not offenders, "use PROTO_BAUD (proto_catalog.h):\n" + "\n".join(offenders)
+    assert not offenders, "use PROTO_BAUD / PROTO_FCY_HZ (proto_catalog.h):\n" + "\n".join(
+        offenders)
 
 
 def test_the_literal_checks_find_what_they_look_for(tmp_path: Path) -> None:

@@ -6,7 +6,7 @@ import pytest
 
 from hil.engine import link as engine_link
 from hil.sim import PinChange, PwmChange, SimLinkError, SimMcu, UartTx, link
-from protocol import BYTE_NS
+from protocol import BYTE_NS, FCY_HZ
 
 FRAME_NS = int(BYTE_NS)  # 10 bits at the catalogue's baud, whole ns
 
@@ -24,7 +24,7 @@ def test_hello_names_link_version_device_firmware_and_board(probe):
     assert probe.hello.device == "dsPIC30F4012"
     assert probe.hello.firmware == "probe"
     assert probe.hello.board == "dspid"
-    assert probe.hello.fcy_hz == 29_491_200
+    assert probe.hello.fcy_hz == FCY_HZ
 
 
 def test_start_up_reports_initial_pin_states_at_time_zero(probe):

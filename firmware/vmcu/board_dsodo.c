@@ -8,6 +8,7 @@
  */
 
 #include "periph.h"
+#include "proto_catalog.h"
 
 static const vmcu_board_pin_t inputs[] = {
     {"obstacle", "RB0"}, /* AN0/CN2: the obstacle sensor */
@@ -35,7 +36,7 @@ static void wire(void)
 
 const vmcu_board_t vmcu_board = {
     .name = "dsodo",
-    .fcy_hz = 29491200u, /* 7.3728 MHz x 16 PLL / 4 */
+    .fcy_hz = PROTO_FCY_HZ, /* 7.3728 MHz x 16 PLL / 4 */
     .inputs = inputs,
     .ninputs = sizeof inputs / sizeof inputs[0],
     .outputs = outputs,

@@ -7,6 +7,7 @@
  */
 
 #include "periph.h"
+#include "proto_catalog.h"
 
 static const vmcu_board_pin_t inputs[] = {
     {"heartbeat", "RE8"}, /* INT0, rising edge every 1 ms from the supervisor */
@@ -53,7 +54,7 @@ static void wire(void)
 
 const vmcu_board_t vmcu_board = {
     .name = "dspid",
-    .fcy_hz = 29491200u, /* 7.3728 MHz x 16 PLL / 4 */
+    .fcy_hz = PROTO_FCY_HZ, /* 7.3728 MHz x 16 PLL / 4 */
     .inputs = inputs,
     .ninputs = sizeof inputs / sizeof inputs[0],
     .outputs = outputs,

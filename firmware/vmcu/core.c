@@ -15,8 +15,9 @@
 #include "irq.h"
 #include "vmcu.h"
 #include "vmcu_sfr.h"
+#include "proto_catalog.h"
 
-uint32_t vmcu_fcy = 29491200u;
+uint32_t vmcu_fcy = PROTO_FCY_HZ;
 vmcu_time_t vmcu_now;
 vmcu_time_t vmcu_horizon;
 vmcu_stats_t vmcu_stats;

@@ -4,11 +4,12 @@
 
 #include "timed.h"
 #include "vtest.h"
+#include "proto_catalog.h"
 
 /* An 8 ms watchdog (2 ms nominal x 1 x 4), so its tests are short. */
 const vmcu_config_t vmcu_firmware_config = {.wdt_on = 1, .wdt_psa = 1, .wdt_psb = 4};
 
-#define WDT_CYCLES (29491200u / 500u * 4u)
+#define WDT_CYCLES (PROTO_FCY_HZ / 500u * 4u)
 #define MAX_NOTES 512
 static struct {
     int what;

@@ -5,6 +5,7 @@
 #include "target.h"
 #include "timed.h"
 #include "vmcu.h" /* vmcu_now and vmcu_horizon, to bound the scenarios */
+#include "proto_catalog.h"
 
 static volatile uint8_t done;
 static volatile unsigned t2_spin = 300, t1_count;
@@ -182,7 +183,7 @@ int fw_wdt_main(void)
     note(N_START, (long)RCON);
     if (fw_starts > 1)
         return 0;
-    uint64_t end = vmcu_now + 29491200u / 1000u * 12u; /* 12 ms, past the watchdog */
+    uint64_t end = vmcu_now + PROTO_FCY_HZ / 1000u * 12u; /* 12 ms, past the watchdog */
     if (fw_how == 3) {
         Idle(); /* nothing enabled: only the watchdog can wake it */
         note(N_DONE, (long)RCON);
