@@ -18,13 +18,14 @@ from pathlib import Path
 
 from hil import pins
 from hil.capture.recorder import Recorder
+from hil.odometry import mm_per_count
 from protocol import BYTE_NS as PROTOCOL_BYTE_NS
 from protocol.catalog import default as catalog
 from protocol.directions import REPLY, REQUEST
 
 NS = 1_000_000_000
 BYTE_NS = int(PROTOCOL_BYTE_NS)  # one 8N1 character at the catalogue's baud, whole ns
-MM_PER_COUNT = 0.005061455
+MM_PER_COUNT = mm_per_count("rino")
 AXLE_MM = 185.2
 
 
