@@ -65,7 +65,8 @@ def test_each_module_left_unchecked_still_has_errors(tmp_path: Path) -> None:
     assert without != text
     alt = tmp_path / "pyproject.toml"
     alt.write_text(without, encoding="utf-8")
-    proc = _mypy("--config-file", str(alt), "--cache-dir", str(tmp_path / "cache"))
+    targets = [arg for m in modules for arg in ("-m", m)]  # those modules and what they import
+    proc = _mypy("--config-file", str(alt), "--cache-dir", str(tmp_path / "cache"), *targets)
     reported = {
         m[1].replace("/", ".").removesuffix(".__init__")
         for m in re.finditer(r"^([\w/]+)\.py:\d+: error", proc.stdout, re.M)
