@@ -38,7 +38,7 @@ from hil.engine.process import (
 from hil.plant import PlantParams
 from hil.sim import link as v1
 from hil.sim.link import Hello, PinChange, PwmChange, Trap, UartTx
-from protocol import BAUD
+from protocol import BAUD, HEARTBEAT_PERIOD_US
 
 DEFAULT_BAUD = BAUD
 STATE_NAMES = v1.PIN_STATES
@@ -101,7 +101,7 @@ class NodeHandle:
         """One heartbeat pulse on INT0."""
         self.request(v1.pulse(self._at(at), "heartbeat", width_ns))
 
-    def heartbeat_every(self, period_ns: int = 1_000_000, width_ns: int = 20_000,
+    def heartbeat_every(self, period_ns: int = HEARTBEAT_PERIOD_US * 1000, width_ns: int = 20_000,
                         at: int | None = None) -> None:
         """From `at`, a heartbeat pulse every period_ns, generated inside the node; period 0
         stops it at `at` (a later call restarts it)."""
