@@ -13,7 +13,6 @@ from __future__ import annotations
 
 import json
 import math
-import sys
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -26,6 +25,7 @@ from hil.capture.robot_capture import RobotCapture
 from hil.emulators.heartbeat import Heartbeat
 from hil.engine.bench import Bench, RobotParams
 from hil.fuzz import campaign
+from hil.progress import progress_bar
 from hil.report import Limit, Limits, Measurement, Record, render_table
 from hil.robot.driver import RobotDriver, RobotError
 from hil.robot.umbmark import square_error
@@ -36,12 +36,12 @@ from hil.targets.base import NS_PER_MS, PLANT
 from hil.targets.capture_observer import CaptureObserver
 from hil.targets.observer import RigObserver
 from hil.targets.rig import Rig
-from protocol.commands import reply_class
+from protocol import supervisor
 
 DEFAULT_OUT = Path("out/demo")
 
 
-def _capture(out: Path, target_desc: str, scenario: str) -> RigObserver:
+def _capture(out: Path, target_desc: str, scenario: str) -> CaptureObserver:
     return CaptureObserver(out / "run.mcap", metadata={"target": target_desc, "scenario": scenario})
 
 
@@ -62,6 +62,8 @@ def plot_run(rig: Rig, path: Path, title: str) -> Path:
     import matplotlib.pyplot as plt
 
     tr = rig.trace
+    if tr is None:
+        raise ValueError("plot_run needs the trace of a rig made with trace=True")
     n = len(rig.mcs)
     fig, axes = plt.subplots(n, 1, figsize=(10, 3.2 * n), sharex=True, squeeze=False)
     for i, mc in enumerate(rig.mcs):
@@ -91,11 +93,8 @@ def plot_run(rig: Rig, path: Path, title: str) -> Path:
 def _progress(total_ms: int, enabled: bool):
     if not enabled:
         return None, None
-    from tqdm import tqdm
-
-    # disable=None: a bar on a terminal, nothing when stderr is a file or a pipe (CI logs).
-    bar = tqdm(total=total_ms, unit="ms", desc="virtual time", leave=False, file=sys.stderr,
-               disable=None)
+    # enabled=None: a bar on a terminal, nothing when stderr is a file or a pipe (CI logs).
+    bar = progress_bar(total_ms, unit="ms", desc="virtual time", enabled=None)
     return bar, bar.update
 
 
@@ -125,7 +124,7 @@ def run(
     out.mkdir(parents=True, exist_ok=True)
     opts = ({"bench": bench} if bench else {"mcs": scenario.mcs}) if target_spec == "sim" else {}
     target = make_target(target_spec, **opts)
-    observers = []
+    observers: list[RigObserver] = []
     cap = _capture(out, target.description, scenario.name) if capture else None
     if cap is not None:
         observers.append(cap)
@@ -343,7 +342,8 @@ def _square_run(bench: Bench, side_mm: int, rec: Recorder | None, progress: bool
             distance_mm=0.5 * (truth.s_left_mm + truth.s_right_mm), grid=grid,
             shift=_map_shift(robot),
             path_true=[(p.x_mm, p.y_mm) for p in robot.poses],
-            path_odo=[(float(r.x), float(r.y)) for r in robot.mean_stream()])
+            path_odo=[(float(r.x), float(r.y))
+                      for r in map(supervisor.ReadMeanReply.of, robot.mean_stream())])
     finally:
         robot.close()
         if capture is not None:
@@ -353,7 +353,7 @@ def _square_run(bench: Bench, side_mm: int, rec: Recorder | None, progress: bool
 
 def _map_shift(robot: RobotDriver) -> tuple[int, int] | None:
     """(x_shift, y_shift) of the last `$` reply: where the field starts in the wrapped map."""
-    cls = reply_class("supervisor", "read_map_row")
+    cls = supervisor.ReadMapRowReply
     rows = [p for p in robot.packets("$") if len(p.data) == cls.LENGTH]
     if not rows:
         return None
@@ -474,10 +474,10 @@ def plot_robot(path: Path, facts: RobotRun) -> Path:
     fig = plt.figure(figsize=(9, 9.4))
     ax = fig.add_axes((0.09, 0.06, 0.88, 0.86))
     # One mesh draws the cells and their edges (the 10 cm grid).
-    xe = x0 + cell * np.arange(n_x + 1)
-    ye = y0 + cell * np.arange(n_y + 1)
-    ax.pcolormesh(xe, ye, cells_grid, cmap=_map_colours(), vmin=-0.5, vmax=15.5, edgecolors="0.88",
-                  linewidth=0.2, zorder=0)
+    x_edges = x0 + cell * np.arange(n_x + 1)
+    y_edges = y0 + cell * np.arange(n_y + 1)
+    ax.pcolormesh(x_edges, y_edges, cells_grid, cmap=_map_colours(), vmin=-0.5, vmax=15.5,
+                  edgecolors="0.88", linewidth=0.2, zorder=0)
     for j, i in zip(*np.nonzero(cells_grid), strict=True):
         ax.text(x0 + (i + 0.5) * cell, y0 + (j + 0.5) * cell, str(int(cells_grid[j, i])),
                 ha="center", va="center", fontsize=3.5, color="0.15", zorder=2)

@@ -4,17 +4,38 @@ from .commands import (
     NODES,
     Payload,
     decode_payload,
-    mc,
     payload_class,
     reply_class,
     request_class,
-    supervisor,
+)
+from .constants import (
+    BAUD,
+    BITS_PER_BYTE,
+    BYTE_NS,
+    FCY_HZ,
+    HEARTBEAT_LOST_MS,
+    HEARTBEAT_PERIOD_US,
+    RX_TIMEOUT_TICKS,
+    TICK_US,
+    XTAL_HZ,
 )
 from .decoder import Decoder, ErrorEvent, Event, PacketEvent, ReferenceDecoder, event_from_json
+from .directions import DIRECTIONS, REPLY, REQUEST
 from .fields import PayloadError
+from .nodes import mc, supervisor
 from .packet import MAX_DATA, Packet, ProtocolError, to_byte
 
 __all__ = [
+    "BAUD",
+    "BITS_PER_BYTE",
+    "BYTE_NS",
+    "DIRECTIONS",
+    "FCY_HZ",
+    "HEARTBEAT_LOST_MS",
+    "HEARTBEAT_PERIOD_US",
+    "RX_TIMEOUT_TICKS",
+    "TICK_US",
+    "XTAL_HZ",
     "MAX_DATA",
     "NODES",
     "Decoder",
@@ -24,6 +45,8 @@ __all__ = [
     "PacketEvent",
     "Payload",
     "PayloadError",
+    "REPLY",
+    "REQUEST",
     "ProtocolError",
     "ReferenceDecoder",
     "decode_payload",

@@ -18,6 +18,7 @@ from . import commands, fields
 from .catalog import Field, default
 from .commands import Payload
 from .decoder import FAULTS, Decoder, ErrorEvent, Event, PacketEvent
+from .directions import DIRECTIONS, REPLY, REQUEST
 from .fields import PayloadError
 from .packet import MAX_DATA, Packet, ProtocolError, byte_repr
 
@@ -77,7 +78,7 @@ def parse_byte(text: str, what: str) -> int:
 
 def _typed_payload(args: argparse.Namespace) -> Payload:
     """The payload of `encode --node`: from --field values or from --data-hex."""
-    direction = "reply" if args.reply else "request"
+    direction = REPLY if args.reply else REQUEST
     try:
         cmd = commands.command(args.node, args.cmd)
         cls = commands.payload_class(args.node, cmd.cmd, direction)
@@ -228,18 +229,21 @@ class _Table:
 
     def meaning(self, e: PacketEvent) -> str:
         """The payload decoded by name, or why it cannot be."""
+        node = self.node
+        if node is None:
+            return ""
         try:
-            c = commands.command(self.node, e.cmd)
+            c = commands.command(node, e.cmd)
         except PayloadError:
-            return f"(no {self.node} command {byte_repr(e.cmd)})"
-        directions = ("request",) if self.as_node else ("request", "reply")
+            return f"(no {node} command {byte_repr(e.cmd)})"
+        directions = (REQUEST,) if self.as_node else DIRECTIONS
         decoded: list[tuple[str, Payload]] = []
         problems: list[str] = []
         for d in directions:
-            if d == "reply" and not c.has_reply:
+            if d == REPLY and not c.has_reply:
                 continue
             try:
-                decoded.append((d, commands.decode_payload(self.node, c.cmd, e.data, d)))
+                decoded.append((d, commands.decode_payload(node, c.cmd, e.data, d)))
             except PayloadError as err:
                 problems.append(f"{d}: {err.what}")
         if len(decoded) == 1:
@@ -266,10 +270,11 @@ class _Output:
 
     def add(self, events: Iterable[Event]) -> None:
         """Format events into the pending lines."""
-        if self.as_json:
+        table = self.table
+        if self.as_json or table is None:
             self.lines.extend(e.to_json() for e in events)
         else:
-            self.lines.extend(self.table.row(e) for e in events)
+            self.lines.extend(table.row(e) for e in events)
 
     def flush(self) -> None:
         """Write the pending lines."""
@@ -327,7 +332,7 @@ def cmd_decode(args: argparse.Namespace, out: IO[str], stdin: IO[bytes]) -> int:
 # ---------------------------------------------------------------------------- catalog
 
 
-def _field_json(f: Field) -> dict:
+def _field_json(f: Field) -> dict[str, object]:
     lo_hi = f.raw_range
     return {
         "name": f.name,
@@ -341,7 +346,7 @@ def _field_json(f: Field) -> dict:
     }
 
 
-def catalog_json(node: str | None) -> dict:
+def catalog_json(node: str | None) -> dict[str, object]:
     """The catalogue (or one node of it) as a JSON-ready dict."""
     cat = default()
     keys = [node] if node else list(cat.nodes)

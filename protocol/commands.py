@@ -13,14 +13,13 @@ from __future__ import annotations
 import keyword
 from collections.abc import Iterator
 from dataclasses import make_dataclass
-from typing import ClassVar
+from typing import ClassVar, Self
 
 from . import fields as codec
 from .catalog import Catalog, CatalogError, Command, Field, Node, default, payload_length
+from .directions import DIRECTIONS, REPLY, REQUEST
 from .fields import PayloadError
 from .packet import MAX_DATA, Packet, to_byte
-
-DIRECTIONS = ("request", "reply")
 
 
 def camel(name: str) -> str:
@@ -100,7 +99,14 @@ class Payload:
         return self.packet(id).encode()
 
     @classmethod
-    def from_values(cls, values: dict[str, object]) -> Payload:
+    def of(cls, payload: Payload) -> Self:
+        """`payload` as this class (typed); PayloadError if it is another command's payload."""
+        if not isinstance(payload, cls):
+            raise PayloadError(f"expected this payload, got {payload!r}", cls.where())
+        return payload
+
+    @classmethod
+    def from_values(cls, values: dict[str, object]) -> Self:
         """Build from a name -> value mapping; PayloadError names missing or unknown fields."""
         names = [f.name for f in cls.FIELDS]
         listing = ", ".join(f"{f.name} ({codec.describe(f)})" for f in cls.FIELDS) or "none"
@@ -117,7 +123,7 @@ class Payload:
         return cls(**values)
 
     @classmethod
-    def from_data(cls, data: bytes | bytearray | memoryview) -> Payload:
+    def from_data(cls, data: bytes | bytearray | memoryview) -> Self:
         """Decode Data bytes; PayloadError if their length or a value does not fit."""
         data = bytes(data)
         where = cls.where()
@@ -133,7 +139,7 @@ class Payload:
         return cls(**values)
 
     @classmethod
-    def from_packet(cls, pkt: Packet) -> Payload:
+    def from_packet(cls, pkt: Packet) -> Self:
         """Decode a packet's payload; its Cmd must be this class's command."""
         if pkt.cmd != ord(cls.COMMAND.cmd):
             raise PayloadError(
@@ -150,8 +156,8 @@ _RESERVED = frozenset(dir(Payload))
 
 
 def _payload_class(node: str, command: Command, direction: str) -> type[Payload]:
-    flds = command.request if direction == "request" else command.reply
-    name = camel(command.name) + ("Reply" if direction == "reply" else "")
+    flds = command.request if direction == REQUEST else command.reply
+    name = camel(command.name) + ("Reply" if direction == REPLY else "")
     for f in flds:
         if not f.name.isidentifier() or keyword.iskeyword(f.name) or f.name in _RESERVED:
             raise CatalogError(
@@ -187,9 +193,9 @@ class NodeCommands:
         self.requests: dict[str, type[Payload]] = {}
         self.replies: dict[str, type[Payload]] = {}
         for c in node.commands:
-            self.requests[c.cmd] = _payload_class(node.key, c, "request")
+            self.requests[c.cmd] = _payload_class(node.key, c, REQUEST)
             if c.has_reply:
-                self.replies[c.cmd] = _payload_class(node.key, c, "reply")
+                self.replies[c.cmd] = _payload_class(node.key, c, REPLY)
         for cls in self:
             if hasattr(self, cls.__name__):
                 raise CatalogError(f"nodes.{node.key}: two payload classes named {cls.__name__}")
@@ -210,6 +216,8 @@ def build(cat: Catalog) -> dict[str, NodeCommands]:
 
 
 NODES = build(default())
+# The typed names of the two nodes are in protocol/nodes.py (`from protocol import mc`); these
+# stay for code that imports them from here, but type checkers see their classes only there.
 mc = NODES["mc"]
 supervisor = NODES["supervisor"]
 
@@ -252,15 +260,15 @@ def reply_class(node: str, cmd: int | str) -> type[Payload]:
         raise PayloadError(f"{node} {c.cmd!r} ({c.name}) has no reply") from None
 
 
-def payload_class(node: str, cmd: int | str, direction: str = "request") -> type[Payload]:
+def payload_class(node: str, cmd: int | str, direction: str = REQUEST) -> type[Payload]:
     """The request or reply class of a command."""
-    if direction == "request":
+    if direction == REQUEST:
         return request_class(node, cmd)
-    if direction == "reply":
+    if direction == REPLY:
         return reply_class(node, cmd)
     raise ValueError(f"direction must be one of {DIRECTIONS}, got {direction!r}")
 
 
-def decode_payload(node: str, cmd: int | str, data: bytes, direction: str = "request") -> Payload:
+def decode_payload(node: str, cmd: int | str, data: bytes, direction: str = REQUEST) -> Payload:
     """Decode Data bytes as a node command's request or reply."""
     return payload_class(node, cmd, direction).from_data(data)

@@ -7,7 +7,7 @@ import pytest
 from dspid_support import MS, DsPid
 
 from hil.odometry import mm_per_count
-from protocol.commands import mc as cmds
+from protocol.nodes import mc as cmds
 
 MM_PER_COUNT = mm_per_count("rino")  # the wheel the firmware's default Kvel is made for
 

@@ -7,7 +7,7 @@ import pytest
 from dspid_support import HEARTBEAT_LOST_MS, MS, STATUS, DsPid
 
 from protocol.catalog import default as catalog
-from protocol.commands import mc as cmds
+from protocol.nodes import mc as cmds
 
 NEUTRAL = 1024  # PDC1 at 50 %: locked anti-phase, no drive
 LIMIT_MA = int(catalog().constants["mc_current_limit_ma"])  # current.h takes it from there

@@ -23,13 +23,14 @@ from hil.plant import PlantParams
 from hil.report import Limits
 from hil.targets.motor_controller import MotorController
 from hil.targets.rig import Rig
-from protocol.commands import mc as cmds
+from protocol import BYTE_NS
+from protocol.nodes import mc as cmds
 from protocol.packet import Packet
 
 ROOT = Path(__file__).resolve().parent.parent
 MS = 1_000_000
 LEAD = 20_000  # the heartbeat's rising edge, 20 µs before each millisecond
-A_REPLY_NS = 13 * 173_611  # an `A` reply (13 bytes) at 57600 baud
+A_REPLY_NS = 13 * int(BYTE_NS)  # an `A` reply (13 bytes) at 57600 baud
 
 
 def test_mm_per_count_is_the_rino_wheel_from_its_plant_parameters() -> None:

@@ -29,14 +29,16 @@ from typing import Any, ClassVar, TextIO
 
 from openhtf.core.base_plugs import BasePlug
 
+from hil import pins
 from hil.bringup.faults import board_bench
 from hil.bringup.status import MeasurementView, StationStatus
 from hil.targets import make_target
 from hil.targets.base import NS_PER_MS, PLANT, Target
 from hil.targets.rig import Rig
+from protocol import BAUD
 
 #: the LEDs the light sensor sees, and their bits in LATE (firmware/dspid/board.h)
-LED_BITS = {"led1": 3, "led2": 4}
+LED_BITS = {pins.LED1: 3, pins.LED2: 4}
 #: a dsPID board's own supply current (MCU, oscillator, RS-485 driver, LEDs) as the simulated
 #: bench supply models it; a real station measures it
 SIM_BOARD_QUIESCENT_MA = 45.0
@@ -115,7 +117,7 @@ class SlotConfig:
     slot: int
     target: str = "sim"
     fault: str | None = None
-    baud: int = 57600
+    baud: int = BAUD
     seed: int = 1
     pace: bool = False  # the simulator paced to wall time (as a real board runs)
     jitter_ns: int = 0  # sim: the heartbeat's seeded jitter (the supervisor's timer)
@@ -337,7 +339,7 @@ class SimInstruments(InstrumentsPlug):
 
     @property
     def _dead(self) -> set[str]:
-        return {"led1"} if self.context.config.fault == "dead_led" else set()
+        return {pins.LED1} if self.context.config.fault == "dead_led" else set()
 
     def supply(self) -> tuple[float, float]:
         feed = self.rig.feeds[0]

@@ -40,11 +40,12 @@ from openhtf.core.test_record import PhaseRecord
 from openhtf.util import units as htf_units
 from openhtf.util.threads import ThreadTerminationError
 
+from hil import pins
 from hil.bringup.plugs import InstrumentsPlug, OperatorPlug, TargetPlug
 from hil.bringup.status import MeasurementView
 from hil.report import Limit, LimitSet, load_limit_file
 from hil.targets.rig import Rig
-from protocol.commands import mc as cmds
+from protocol.nodes import mc as cmds
 
 LIMITS_TOPIC = "bringup"
 STEP_TOPIC = "step_response"
@@ -134,7 +135,7 @@ CHECKS: tuple[Check, ...] = (
 CHECK_BY_ID = {c.id: c for c in CHECKS}
 CHECK_BY_TITLE = {c.title: c for c in CHECKS}
 
-BringupResult = DiagResultEnum("BringupResult",  # type: ignore[misc]
+BringupResult = DiagResultEnum("BringupResult",
                                {c.id.upper(): f"bringup_{c.id}_failed" for c in CHECKS})
 
 
@@ -239,14 +240,14 @@ def _power_up(p: Phase) -> None:
         volts, ma = p.instruments.supply()
     p.measure("supply_voltage", round(volts, 3))
     p.measure("supply_current_idle", round(ma, 1))
-    p.measure("led1_lit_waiting", p.instruments.led("led1"))
+    p.measure("led1_lit_waiting", p.instruments.led(pins.LED1))
 
 
 def _uart_receive(p: Phase) -> None:
     packet = cmds.ReadVersion().packet(FOREIGN_ID).encode()
     p.rig.send_raw(packet * 40)
     p.run_ms(10)
-    p.measure("uart_rx_led2_before_enable", p.instruments.led("led2"))
+    p.measure("uart_rx_led2_before_enable", p.instruments.led(pins.LED2))
 
 
 def _chip_select_id(p: Phase) -> None:
@@ -293,7 +294,7 @@ def _firmware_version(p: Phase) -> None:
 def _led1_blink(p: Phase) -> None:
     t0 = p.rig.now_ms
     p.run_ms(2100)
-    edges = p.instruments.led_edges("led1", t0)
+    edges = p.instruments.led_edges(pins.LED1, t0)
     rises = [t for t, level in edges if level == 1]
     periods = [b - a for a, b in zip(rises, rises[1:], strict=False)]
     on = [f - r for r in rises for f in [next((t for t, lv in edges if lv == 0 and t > r),
@@ -307,11 +308,11 @@ def _uart_error_path(p: Phase) -> None:
     bad = good[:-1] + bytes([(good[-1] + 1) & 0xFF])  # the checksum off by one
     p.rig.send_raw(bad)
     p.run_ms(10)
-    p.measure("uart_error_led2", p.instruments.led("led2"))
+    p.measure("uart_error_led2", p.instruments.led(pins.LED2))
     p.measure("uart_error_status", p.mc.read_status())
     p.run_ms(2)
     p.measure("uart_error_cleared_status", p.mc.read_status())
-    p.measure("uart_error_led2_after_clear", p.instruments.led("led2"))
+    p.measure("uart_error_led2_after_clear", p.instruments.led(pins.LED2))
 
 
 def _heartbeat_watchdog(p: Phase) -> None:

@@ -31,12 +31,11 @@ from hil.capture.mcap_writer import (
     McapWriter,
 )
 from hil.capture.stream_stats import StreamStats
+from protocol import directions
 from protocol.catalog import default as catalog
 from protocol.decoder import Decoder, ErrorEvent
 
 CLOCKS = ("virtual", "wall")
-# The rig's names for the two directions of a bus (hil/targets/observer.py).
-DIRECTION_ALIASES = {"tx": "request", "rx": "reply"}
 RUN_METADATA = "dsnavcon.run"
 
 
@@ -174,13 +173,9 @@ class Recorder:
         s = self._lookup.get((bus, direction))
         if s is not None:
             return s
-        canon = DIRECTION_ALIASES.get(direction, direction)
+        canon = directions.canonical(direction)  # ValueError for an unknown one
         s = self._streams.get((bus, canon))
         if s is None:
-            if canon not in packet_fields.DIRECTIONS:
-                raise ValueError(
-                    f"direction must be 'request' or 'reply' ('tx' or 'rx'), not {direction!r}"
-                )
             node, timeouts = self._bus_nodes.get(bus, ("mc", None))
             if timeouts is None:
                 timeouts = self.clock == "virtual"
@@ -235,8 +230,9 @@ class Recorder:
         if t_us is None:
             return
         events = s.decoder.advance(t_us)
+        t0 = s.t0 or 0  # _decoder_time set it
         for ev in events:
-            self._events(s, s.t0 + ev.t_us * 1000, (ev,))
+            self._events(s, t0 + (t_us if ev.t_us is None else ev.t_us) * 1000, (ev,))
 
     def _decoder_time(self, s: _Stream, t_ns: int) -> int | None:
         if not s.timeouts:
@@ -342,7 +338,8 @@ class Recorder:
         measurement; "odometry": what the robot believes), on /robot/pose/<source> with a
         "source" field, so one capture holds both.
         """
-        obj = {"x_mm": float(x_mm), "y_mm": float(y_mm), "theta_deg": float(theta_deg)}
+        obj: dict[str, float | str] = {
+            "x_mm": float(x_mm), "y_mm": float(y_mm), "theta_deg": float(theta_deg)}
         topic = "/robot/pose"
         if source is not None:
             if not source or "/" in source:

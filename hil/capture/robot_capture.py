@@ -40,14 +40,16 @@ import queue
 import struct
 import threading
 from bisect import bisect_right
+from collections.abc import Callable
 from operator import itemgetter
 
 import numpy as np
 
 from hil.capture.recorder import Recorder
 from hil.engine import link
-from protocol.commands import reply_class
+from protocol import supervisor
 from protocol.decoder import Decoder, PacketEvent
+from protocol.directions import REPLY, REQUEST
 
 TELEMETRY_BUS = "telemetry"
 TELEMETRY_UART = 2
@@ -83,8 +85,12 @@ def _records(out: link.Outputs, kind: int, layout: tuple[str, np.dtype]) -> np.n
     return np.frombuffer(out.raw(kind), dtype=dtype)
 
 
-_MEAN = reply_class("supervisor", "read_mean")
-_MAP_ROW = reply_class("supervisor", "read_map_row")
+_MEAN = supervisor.ReadMeanReply
+_MAP_ROW = supervisor.ReadMapRowReply
+
+
+# One recorder call for the writer thread: the function and its arguments.
+_Job = tuple[Callable[..., object], tuple[object, ...]]
 
 
 class RobotCapture:
@@ -104,7 +110,7 @@ class RobotCapture:
         self._telemetry = Decoder()  # dsODO's replies, for the odometry pose and map shifts
         self.map_shift: tuple[int, int] | None = None  # (x_shift, y_shift) of the last `$`
         self._pin_names: dict[int, tuple[str, str]] = {}  # node * 256 + pin number -> names
-        self._queue: queue.Queue | None = None
+        self._queue: queue.Queue[_Job | None] | None = None
         self._thread: threading.Thread | None = None
         self._failed: BaseException | None = None
         if threaded:
@@ -117,7 +123,7 @@ class RobotCapture:
 
     def telemetry_request(self, t_ns: int, data: bytes) -> None:
         """Bytes the main board (the harness) put on UART2's RX wire at t_ns."""
-        self._do(self.recorder.raw, TELEMETRY_BUS, "request", t_ns, bytes(data))
+        self._do(self.recorder.raw, TELEMETRY_BUS, REQUEST, t_ns, bytes(data))
 
     def outputs(self, out: link.Outputs) -> None:
         """One exchange's outputs: bus and UART bytes, pin changes, pose records."""
@@ -129,7 +135,7 @@ class RobotCapture:
 
     def finish(self) -> None:
         """Wait until everything queued is written (threaded); raise what the writer raised."""
-        if self._thread is not None:
+        if self._thread is not None and self._queue is not None:
             self._queue.put(None)
             self._thread.join()
             self._thread = None
@@ -139,15 +145,17 @@ class RobotCapture:
 
     # ------------------------------------------------------------------ the writer
 
-    def _do(self, fn, *args) -> None:
+    def _do(self, fn: Callable[..., object], *args: object) -> None:
         if self._queue is None:
             fn(*args)
         elif self._failed is None:
             self._queue.put((fn, args))
 
     def _work(self) -> None:
+        q = self._queue
+        assert q is not None  # the thread runs only with a queue
         while True:
-            item = self._queue.get()
+            item = q.get()
             if item is None:
                 return
             if self._failed is None:
@@ -159,7 +167,7 @@ class RobotCapture:
     def _outputs(self, out: link.Outputs) -> None:
         # Bursts and poses (few), then the pin changes (many, already in time order) between
         # them: everything reaches the recorder in time order (pins first among equal times).
-        events: list[tuple[int, object, tuple]] = []
+        events: list[tuple[int, Callable[..., object], tuple[object, ...]]] = []
         self._bytes(out, events)
         self._poses(out, events)
         events.sort(key=itemgetter(0))
@@ -184,11 +192,11 @@ class RobotCapture:
     def _stream(self, bus: int, sender: int, node: int) -> tuple[str, str]:
         if bus != link.NO_BUS:
             master = sender in (link.SENDER_MASTER, link.SENDER_HOST)
-            return self.bus_names[bus], "request" if master else "reply"
+            return self.bus_names[bus], REQUEST if master else REPLY
         if node == self.supervisor and sender == TELEMETRY_UART:
-            return TELEMETRY_BUS, "reply"
+            return TELEMETRY_BUS, REPLY
         # A UART wired to nothing else: its own stream, decoded with the motor catalogue.
-        return f"{self._node_name(node)}_uart{sender}", "reply"
+        return f"{self._node_name(node)}_uart{sender}", REPLY
 
     def _node_name(self, index: int) -> str:
         """A node's bench name (a record of something else, an engine-side emulator: nodeN)."""
@@ -226,7 +234,7 @@ class RobotCapture:
     def _burst(self, stream: tuple[str, str], t_ns: int, data: bytes) -> None:
         bus, direction = stream
         self.recorder.raw(bus, direction, t_ns, data)
-        if bus == TELEMETRY_BUS and direction == "reply":
+        if bus == TELEMETRY_BUS and direction == REPLY:
             for ev in self._telemetry.feed(data):
                 if isinstance(ev, PacketEvent):
                     self._telemetry_packet(t_ns, ev)
@@ -237,8 +245,8 @@ class RobotCapture:
             theta = r.theta / 10.0
             self.recorder.pose(t_ns, r.x, r.y, theta, source="odometry")
         elif ev.cmd == ord("$") and len(ev.data) == _MAP_ROW.LENGTH:
-            r = _MAP_ROW.from_data(ev.data)
-            self.map_shift = (int(r.x_shift), int(r.y_shift))
+            row = _MAP_ROW.from_data(ev.data)
+            self.map_shift = (int(row.x_shift), int(row.y_shift))
 
     # ------------------------------------------------------------------ pins, poses
 

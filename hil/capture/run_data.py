@@ -22,8 +22,10 @@ from pathlib import Path
 
 import numpy as np
 
+from hil import pins
 from hil.capture import reading
 from hil.capture.recorder import RUN_METADATA
+from protocol.directions import REPLY, REQUEST
 
 MAP_SIZE = 50
 CELL_MM = 100.0
@@ -44,7 +46,7 @@ class Series:
 
 # Quantities that hold their value until the next sample (a setpoint, a duty, a pin level):
 # drawn as steps, held to the end of the recording.
-STEPS = ("setpoint", "pwm", "led1", "led2")
+STEPS = ("setpoint", "pwm", *pins.LEDS)
 
 
 @dataclass
@@ -132,7 +134,7 @@ def load(path: str | Path) -> RunData:
         node_kind = row.node
         if node_kind == "mc":
             node = f"mc{o['id']}"
-            if row.direction == "request":
+            if row.direction == REQUEST:
                 if o["cmd"] == "W":
                     if o["id"] == "0":
                         broadcast_w.append((row.t_ns, o["speed"]))
@@ -147,7 +149,7 @@ def load(path: str | Path) -> RunData:
                 rd.series(node, "current").add(row.t_ns, o["current"])
             if o["cmd"] == "e":
                 rd.series(node, "status").add(row.t_ns, o["status"])
-        elif node_kind == "supervisor" and row.direction == "reply":
+        elif node_kind == "supervisor" and row.direction == REPLY:
             if "x" in o and "y" in o:
                 rd.path_point("odometry", row.t_ns, o["x"], o["y"], o.get("theta"))
             if "cells" in o and "row" in o:
@@ -242,8 +244,9 @@ def _board_channels(path: str | Path, rd: RunData) -> None:
         elif topic.endswith("/pwm"):
             rd.series(o["node"], "pwm").add(t, o["duty"])
         elif topic.endswith("/pins"):
-            if o["pin"].lower() in ("led1", "led2"):
-                rd.series(o["node"], o["pin"].lower()).add(t, o["level"])
+            pin = pins.canonical(o["pin"])
+            if pin in pins.LEDS:
+                rd.series(o["node"], pin).add(t, o["level"])
         elif topic.endswith("/plant"):
             if "speed_mm_s" in o:
                 rd.series(o["node"], "plant_speed").add(t, o["speed_mm_s"])

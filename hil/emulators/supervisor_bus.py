@@ -21,12 +21,14 @@ from __future__ import annotations
 from collections import deque
 from dataclasses import dataclass, field
 
+from hil import pins
 from hil.targets.base import NS_PER_MS, PinLevel, StepInputs, StepOutputs, WireBytes
 from hil.targets.observer import Observers
 from protocol.catalog import default as default_catalog
 from protocol.commands import decode_payload
-from protocol.commands import mc as mc_payloads
 from protocol.decoder import Decoder, ErrorEvent, PacketEvent
+from protocol.directions import REPLY, REQUEST, SHORT
+from protocol.nodes import mc as mc_payloads
 from protocol.packet import Packet, byte_repr
 
 _CAT = default_catalog()
@@ -34,9 +36,9 @@ STARTUP_ID = ord(_CAT.constants["startup_id"])
 BROADCAST_ID = _CAT.broadcast_id
 BAUD = int(_CAT.constants["baud"])
 
-CHIP_SELECT_PIN = "chip_select"  # RB3/CN5 of the controller
-TX_ENABLE_PIN = "tx_enable"  # RD0/INT1 of the controller
-TX_PIN = "tx"  # U1ATX: 1 driven, 0 three-state
+CHIP_SELECT_PIN = pins.CHIP_SELECT  # RB3/CN5 of the controller
+TX_ENABLE_PIN = pins.TX_ENABLE  # RD0/INT1 of the controller
+TX_PIN = pins.TX  # U1ATX: 1 driven, 0 three-state
 # The supervisor writes LATB one bit at a time: the TX enable of one controller falls a few
 # instruction cycles before the other's rises, never at the same instant.
 ENABLE_GUARD_NS = 20_000
@@ -100,7 +102,7 @@ class Transaction:
         """The reply decoded with the catalogue (None without a reply)."""
         if self.reply_packet is None:
             return None
-        return decode_payload("mc", self.reply_packet.cmd, self.reply_packet.data, "reply")
+        return decode_payload("mc", self.reply_packet.cmd, self.reply_packet.data, REPLY)
 
 
 @dataclass(slots=True)
@@ -108,12 +110,13 @@ class TrafficRecord:
     """One line of the bus log: a packet sent or received, or a receive error."""
 
     t_ns: int
-    direction: str  # "tx" supervisor -> controllers, "rx" return wire, "!" a bus note
+    direction: str  # REQUEST supervisor -> controllers, REPLY the return wire, "!" a bus note
     text: str
 
     def format(self) -> str:
-        """'  12.345 ms  tx  @1 W set_speed speed=300 mm/s'."""
-        return f"{self.t_ns / 1e6:10.3f} ms  {self.direction:2}  {self.text}"
+        """'  12.345 ms  tx  @1 W set_speed speed=300 mm/s' (tx: a request, rx: a reply)."""
+        mark = SHORT.get(self.direction, self.direction)
+        return f"{self.t_ns / 1e6:10.3f} ms  {mark:2}  {self.text}"
 
 
 def describe_packet(pkt: Packet, direction: str) -> str:
@@ -293,9 +296,11 @@ class SupervisorBus:
         """Digest the controllers' TX bytes and pin changes of the window that ends at t1."""
         if outputs.tx or outputs.pins:
             self._return_wire(outputs)
-        if self._sending:
-            while self._sending and self._sending[0].end_ns <= t1_ns:
-                self._finish(self._sending.pop(0))
+        while self._sending:
+            end = self._sending[0].end_ns  # set when the request went on the wire
+            if end is None or end > t1_ns:
+                break
+            self._finish(self._sending.pop(0))
         self._decoder_us = max(t1_ns // 1000, self._decoder_us)
         ev = self.decoder.advance(self._decoder_us)
         if ev:
@@ -329,7 +334,7 @@ class SupervisorBus:
 
     def _start(self, tr: Transaction, t0_ns: int, inputs: StepInputs) -> None:
         t = max(t0_ns, self._line_free_ns)
-        if self.has_pins and tr.reply:
+        if self.has_pins and tr.reply and tr.mc is not None:
             for line in self.lines:
                 if line.index != tr.mc and line.tx_enable:
                     self.set_pin(t, line.index, TX_ENABLE_PIN, 0)
@@ -342,10 +347,10 @@ class SupervisorBus:
         tr.sent_ns = t
         tr.end_ns = t + self.byte_ns(len(raw))
         self._line_free_ns = tr.end_ns
-        text = describe_packet(tr.packet, "request") if tr.raw is None else f"raw {raw.hex()}"
-        self.log.append(TrafficRecord(t, "tx", text))
+        text = describe_packet(tr.packet, REQUEST) if tr.raw is None else f"raw {raw.hex()}"
+        self.log.append(TrafficRecord(t, REQUEST, text))
         if self.observers:
-            self.observers.on_bytes(t, self.bus_name, "tx", raw)
+            self.observers.on_bytes(t, self.bus_name, REQUEST, raw)
 
     def _finish(self, tr: Transaction) -> None:
         tr.done = True
@@ -369,7 +374,7 @@ class SupervisorBus:
                 # known, and must not be re-sorted by their (arrival) times.
                 self._deliver(t, data)
         # Time-ordered walk over pin changes and bytes, pins first at equal times.
-        items: list[tuple[int, int, int, object]] = []
+        items: list[tuple[int, int, int, int]] = []
         for t, mc, pin, level in outputs.pins:
             if pin == TX_PIN:
                 items.append((t, 0, mc, level))
@@ -410,14 +415,14 @@ class SupervisorBus:
             merged.append([t, mc, b])
         if merged and self.observers:
             # One chunk per window for recorders; the decoder still gets every byte's time.
-            self.observers.on_bytes(merged[0][0] + bt, self.bus_name, "rx",
+            self.observers.on_bytes(merged[0][0] + bt, self.bus_name, REPLY,
                                     bytes(m[2] for m in merged))
         for t, _mc, b in merged:
             self._deliver(t + bt, bytes((b,)), observe=False)  # there once its stop bit is
 
     def _deliver(self, t_ns: int, data: bytes, observe: bool = True) -> None:
         if observe and self.observers:
-            self.observers.on_bytes(t_ns, self.bus_name, "rx", data)
+            self.observers.on_bytes(t_ns, self.bus_name, REPLY, data)
         # The decoder's clock never goes back (a byte's time may precede the last window end).
         t_us = max(t_ns // 1000, self._decoder_us)
         self._decoder_us = t_us
@@ -433,18 +438,18 @@ class SupervisorBus:
                 self._packet(Packet(ev.id, ev.cmd, ev.data), t)
             elif isinstance(ev, ErrorEvent):
                 self.rx_errors.append(ev)
-                self.log.append(TrafficRecord(t, "rx", f"error {ev.code} ({ev.name})"))
+                self.log.append(TrafficRecord(t, REPLY, f"error {ev.code} ({ev.name})"))
 
     def _packet(self, pkt: Packet, t_ns: int) -> None:
-        self.log.append(TrafficRecord(t_ns, "rx", describe_packet(pkt, "reply")))
+        self.log.append(TrafficRecord(t_ns, REPLY, describe_packet(pkt, REPLY)))
         tr = self.current
         if tr is None or pkt.id != tr.packet.id or pkt.cmd != tr.packet.cmd:
             self.unexpected.append(pkt)
             return
         tr.reply_packet = pkt
         tr.reply_ns = t_ns
-        line = self.lines[tr.mc]
-        if pkt.cmd in (_A, _P):
+        line = self.lines[tr.mc] if tr.mc is not None else None
+        if line is not None and pkt.cmd in (_A, _P):
             try:
                 values = tr.payload().values()
             except Exception as e:  # noqa: BLE001 - a malformed reply is a finding, not a crash

@@ -37,7 +37,8 @@ import os
 from dataclasses import dataclass, field, fields, replace
 from pathlib import Path
 
-from hil import fixtures
+from hil import fixtures, pins
+from protocol import HEARTBEAT_LOST_MS
 from protocol.catalog import default as default_catalog
 
 BENCHES_DIR = fixtures.directory("benches")
@@ -79,7 +80,7 @@ class SlaveSpec:
 
     node: str
     uart: int = 1
-    tx_pin: str = "tx"
+    tx_pin: str = pins.TX
     # A faulty receiver (docs/engine.md "Board faults"): each byte the supervisor emulator
     # sends is lost with probability rx_drop_ppm / 1e6, from a generator seeded rx_drop_seed.
     rx_drop_ppm: int = 0
@@ -106,8 +107,8 @@ class HostSpec:
     turnaround_us: int = 200
     enable_guard_us: int = 20
     poll_period_ms: int = 10
-    chip_select: str = "cs"
-    tx_enable: str = "txen"
+    chip_select: str = pins.CS
+    tx_enable: str = pins.TXEN
 
 
 @dataclass(frozen=True)
@@ -132,7 +133,7 @@ class PlantSpec:
     pwm_channel: int = 1
     encoder_channel: int = 0
     adc_channel: int = 1
-    hbridge: str = "hbridge"
+    hbridge: str = pins.HBRIDGE
     # Faults of the board around the motor controller (docs/engine.md "Board faults"), from
     # power-on: the encoder's channels "swapped" (the firmware counts backwards) or channel A
     # "lost_a"; the motor's leads "reversed"; the current sense's gain (1.0: as the plant file
@@ -154,7 +155,7 @@ class NetSpec:
     sinks: tuple[str, ...]
 
 
-MCEMU_INPUTS = ("cs", "txen", "heartbeat")
+MCEMU_INPUTS = (pins.CS, pins.TXEN, pins.HEARTBEAT)
 
 
 @dataclass(frozen=True)
@@ -175,7 +176,7 @@ class McEmuSpec:
     wheel_diameter_mm: float = 58.0  # nominal: must agree with the robot file's
     current_offset_ma: float = 0.0  # reported current = offset + per_mm_s x |speed|
     current_ma_per_mm_s: float = 1.0
-    heartbeat_lost_ms: int = 5  # PROTO_HEARTBEAT_LOST_MS; 0: no watchdog
+    heartbeat_lost_ms: int = HEARTBEAT_LOST_MS  # the catalogue's; 0: no watchdog
 
     def check(self, where: str) -> None:
         """Every value in its range; BenchError names the first that is not."""

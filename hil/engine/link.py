@@ -12,8 +12,11 @@ from __future__ import annotations
 
 import math
 import struct
+from collections.abc import Callable, Iterable
 from dataclasses import dataclass
-from typing import NamedTuple
+from typing import Any, NamedTuple
+
+from hil import pins
 
 LINK_VERSION = 2
 
@@ -79,7 +82,7 @@ SENDER_MASTER = 0xFE
 NO_BUS = 0xFF  # a byte of a UART that is on no bus
 EMU_REF = 0x80  # a NET sink or ROBOT wheel "node" of EMU_REF | i: motor-controller emulator i
 EMU_NODE = 0xF0  # the `node` of a byte record sent by emulator i: EMU_NODE + i
-MCEMU_INPUTS = ("cs", "txen", "heartbeat")
+MCEMU_INPUTS = (pins.CS, pins.TXEN, pins.HEARTBEAT)
 CTL_DELAY, CTL_DROP, CTL_CORRUPT, CTL_SCALE, CTL_MUTE = 1, 2, 3, 4, 5
 BYTE_COLLISION = 1
 BYTE_LATE_COLLISION = 2
@@ -146,7 +149,7 @@ def heartbeat(period_ns: int, width_ns: int, jitter_ns: int, seed: int,
 
 
 def plant(node_index: int, params, *, pwm_channel: int = 1, encoder_channel: int = 0,
-          adc_channel: int = 1, hbridge: str = "hbridge") -> bytes:
+          adc_channel: int = 1, hbridge: str = pins.HBRIDGE) -> bytes:
     """PLANT: a motor plant (hil.plant.PlantParams) on this node."""
     p = params
     load = math.nan if p.load_resistance_ohm is None else float(p.load_resistance_ohm)
@@ -571,8 +574,8 @@ class Outputs:
                 got = [PinRecord(t, n, names[(n, k)], st) for t, n, k, st in
                        PIN_REC.iter_unpack(data)]
             else:
-                cls, rec = _REC_TYPES[kind]
-                got = list(map(cls._make, rec.iter_unpack(data)))
+                make, rec = _REC_TYPES[kind]
+                got = list(map(make, rec.iter_unpack(data)))
             self._cache[kind] = got
         return got
 
@@ -622,9 +625,11 @@ class Outputs:
         return last
 
 
-_REC_TYPES = {UART: (BusByte, UART_REC), PWM: (PwmRecord, PWM_REC),
-              PLANT_STEPS: (PlantStep, PLANT_REC), HOST_PINS: (HostPin, HOST_PIN_REC),
-              POSES: (Pose, POSE_REC)}
+# Record kind -> (the record class's constructor from a tuple, its wire layout).
+_REC_TYPES: dict[int, tuple[Callable[[Iterable[Any]], object], struct.Struct]] = {
+    UART: (BusByte._make, UART_REC), PWM: (PwmRecord._make, PWM_REC),
+    PLANT_STEPS: (PlantStep._make, PLANT_REC), HOST_PINS: (HostPin._make, HOST_PIN_REC),
+    POSES: (Pose._make, POSE_REC)}
 _REC_SIZE = {UART: UART_REC.size, PINS: PIN_REC.size, PWM: PWM_REC.size,
              PLANT_STEPS: PLANT_REC.size, HOST_PINS: HOST_PIN_REC.size,
              POSES: POSE_REC.size}
@@ -698,7 +703,7 @@ class Decoder:
 class NodeInfo(NamedTuple):
     """A node loaded: its index, Fcy, device and board."""
 
-    index: int
+    index: int  # type: ignore[assignment]  # the node's index; shadows tuple.index on purpose
     fcy_hz: int
     device: str
     board: str

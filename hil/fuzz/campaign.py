@@ -29,6 +29,7 @@ from concurrent.futures import ProcessPoolExecutor, as_completed
 from dataclasses import dataclass, field
 from pathlib import Path
 
+from hil import tables
 from hil.engine.process import die_with_parent
 from hil.fuzz import board_faults, line_faults, packet_faults  # noqa: F401 - register faults
 from hil.fuzz.case import Case
@@ -36,9 +37,9 @@ from hil.fuzz.drivers import TargetDied, make_driver
 from hil.fuzz.fault import REGISTRY, Fault, GenContext
 from hil.fuzz.model import FirmwareModel
 from hil.fuzz.oracle import Failure, Judge, Verdict
-from hil.fuzz.progress import Progress
 from hil.fuzz.reproducer import SAVE_TO, minimise, replay, save
 from hil.fuzz.schedule import Planned, generate, segments
+from hil.progress import progress_bar
 
 DEFAULT_BATCH = 2000
 
@@ -175,12 +176,13 @@ def run_batch(cfg: Config, indices: list[int], driver=None) -> BatchResult:
         target.close()
         if died is None:
             break
-        d, seg = died
-        culprit = _culprit(d, seg)
+        death, seg = died
+        culprit = _culprit(death, seg)
         c = culprit.case
         res.counts.setdefault(c.fault, [0, 0])[0] += 1
-        res.findings.append(Finding(d.kind, f"{c.fault}:{d.kind}", c.index, c.fault,
-                                    [{"check": d.kind, "detail": d.detail, "t_ns": d.t_ns}],
+        res.findings.append(Finding(death.kind, f"{c.fault}:{death.kind}", c.index, c.fault,
+                                    [{"check": death.kind, "detail": death.detail,
+                                      "t_ns": death.t_ns}],
                                     c.to_json(),
                                     [p.case.to_json() for p in planned[:planned.index(culprit)]]))
         res.restarts += 1
@@ -256,7 +258,7 @@ def run(cfg: Config) -> Result:
             f"{k}: {v}" for k, v in skipped.items()))
     t0 = time.monotonic()
     total = BatchResult()
-    progress = Progress(cfg.cases, enabled=cfg.progress)
+    progress = progress_bar(cfg.cases, unit="case", desc="fuzz", enabled=cfg.progress)
     batches = _batches(cfg)
 
     def merge(r: BatchResult) -> None:
@@ -267,7 +269,8 @@ def run(cfg: Config) -> Result:
         total.findings += r.findings
         total.virtual_ns += r.virtual_ns
         total.restarts += r.restarts
-        progress.update(sum(n for n, _ in r.counts.values()), len(total.findings))
+        progress.set_postfix(findings=len(total.findings), refresh=False)
+        progress.update(sum(n for n, _ in r.counts.values()))
 
     if cfg.farm:
         _run_farm(cfg, batches, merge)
@@ -404,8 +407,8 @@ def _reproduce(cfg: Config, result: Result) -> None:
         name = f"{firmware}-{f.signature.replace(':', '-')}-{cfg.seed}-{f.index}.json"
         path = save(cfg.reproducers / name, signature=f.signature, firmware=firmware,
                     node_id=cfg.node_id, seed=cfg.seed, kind=f.kind,
-                    failures=[Failure(**{k: x.get(k, "") if k != "t_ns" else (x.get(k) or 0)
-                                         for k in ("check", "detail", "t_ns")})
+                    failures=[Failure(str(x.get("check", "")), str(x.get("detail", "")),
+                                      int(x.get("t_ns") or 0))
                               for x in f.failures],
                     history=history, case=case)
         f.reproducer = str(path)
@@ -422,8 +425,7 @@ def summary_table(result: Result) -> str:
             rows.append((k, "-", "-", f"skipped: {result.skipped[k]}"))
     n = result.cases
     rows.append(("total", str(n), str(n - result.failed), str(result.failed)))
-    w = [max(len(r[i]) for r in rows[:-1] + [rows[-1]]) for i in range(3)]
-    lines = [f"{r[0]:<{w[0]}}  {r[1]:>{w[1]}}  {r[2]:>{w[2]}}  {r[3]}" for r in rows]
+    lines = tables.render(rows, align="<>>", pad_last=False)
     rate = n / result.wall_s if result.wall_s else 0.0
     lines.append(f"{n} cases in {result.wall_s:.2f} s ({rate:.0f} cases/s), "
                  f"{result.virtual_s:.2f} s of virtual time, {result.restarts} restart(s), "

@@ -16,7 +16,9 @@ from __future__ import annotations
 import signal
 import time
 from dataclasses import dataclass
+from typing import TYPE_CHECKING, Protocol
 
+from hil import pins
 from hil.engine.bench import Bench
 from hil.fuzz.case import CurrentSense, HeartbeatGap, HoldRx, Send, StallMain
 from hil.fuzz.model import HEARTBEAT_PERIOD_NS, MS, US
@@ -25,7 +27,10 @@ from hil.fuzz.packets import PacketFactory
 from hil.fuzz.schedule import Segment
 from hil.sim import link as v1
 from hil.targets.base import TargetError
-from protocol import Decoder, PacketEvent
+from protocol import BAUD, Decoder, PacketEvent
+
+if TYPE_CHECKING:
+    from hil.engine.session import NodeHandle
 
 HEARTBEAT_WIDTH_NS = 20 * US
 HEARTBEAT_PHASE_NS = 500 * US  # pulses at 0.5 ms + k ms: away from the case boundaries
@@ -79,6 +84,18 @@ class Session:
     heartbeat_phase_ns: int
 
 
+class FuzzTarget(Protocol):
+    """What a campaign and a replay drive: SimDriver or SerialDriver."""
+
+    kind: str
+
+    def open(self) -> Session: ...
+
+    def run(self, seg: Segment) -> Observation: ...
+
+    def close(self) -> None: ...
+
+
 def firmware_name(name: str) -> str:
     """A firmware name, the executable names of older reproducers mapped to node names
     (dspid_sim -> dspid, dspid_sim_mutant_x -> dspid_mutant_x)."""
@@ -103,11 +120,11 @@ class SimDriver:
         self.node_id = node_id
         self.firmware = firmware_name(str(firmware or DEFAULT_FIRMWARE))
         self.timeout_s = timeout_s
-        self.bench = Bench.single(self.firmware, presets={"cs": 1, "txen": 1},
+        self.bench = Bench.single(self.firmware, presets={pins.CS: 1, pins.TXEN: 1},
                                   timing=self.timing)
         self.target = SimTarget(bench=self.bench, timeout_s=timeout_s)
         self.capabilities = self.target.capabilities
-        self.node = None
+        self.node: NodeHandle | None = None
 
     @property
     def description(self) -> str:
@@ -165,7 +182,7 @@ class SimDriver:
         startup = ord("9")
         if self.node_id != startup:
             node.uart_send(fac.raw(startup, ord("I"), bytes((self.node_id,))), at=1 * MS)
-        node.set_pin("cs", 0, at=3 * MS)
+        node.set_pin(pins.CS, 0, at=3 * MS)
         node.uart_send(fac.raw(self.node_id, ord("R"), b""), at=4 * MS)
         node.uart_send(fac.status_read(self.node_id), at=9 * MS)
         out = self._run(warm)
@@ -180,6 +197,8 @@ class SimDriver:
     def run(self, seg: Segment) -> Observation:
         """Queue the segment's inputs, run to its end, collect the outputs."""
         node = self.node
+        if node is None:
+            raise TargetError("run() before open(): the fuzz target is not open")
         gaps: list[tuple[int, int]] = []
         for p in seg.cases:
             s = p.case.start_ns
@@ -205,6 +224,8 @@ class SimDriver:
         k = -((-(t0 - HEARTBEAT_PHASE_NS)) // period)
         t = k * period + HEARTBEAT_PHASE_NS
         node = self.node
+        if node is None:
+            raise TargetError("the fuzz target is not open")
         gaps.sort()
         g = 0
         while t < t1:
@@ -231,7 +252,7 @@ class SerialDriver:
 
     kind = "serial"
 
-    def __init__(self, url: str, node_id: int = ord("1"), baud: int = 57600) -> None:
+    def __init__(self, url: str, node_id: int = ord("1"), baud: int = BAUD) -> None:
         from hil.targets.serial_board import SerialBoardTarget
 
         self.url = url

@@ -89,6 +89,8 @@ from collections.abc import Iterable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 
+from hil import tables
+
 DIRECTIONS = ("cw", "ccw")
 DEFAULT_SIDE_MM = 4000.0
 DEFAULT_RUNS_PER_DIRECTION = 5
@@ -485,21 +487,9 @@ def report_table(before: UmbmarkResult, after: UmbmarkResult) -> str:
     red = reduction(before, after)
     red_text = "inf" if math.isinf(red) else f"{red:.1f}x"
     rows.append(("reduction E_max,syst", "", "", f"{red_text:>12}"))
-    lines = []
     header = ("quantity", "unit", "before", "after")
-    widths = [max(len(r[i]) for r in [header, *rows]) for i in range(4)]
-    widths[2] = widths[3] = max(widths[2], widths[3])
-
-    def fmt_line(cells: tuple[str, str, str, str]) -> str:
-        return (
-            f"{cells[0]:<{widths[0]}}  {cells[1]:<{widths[1]}}  "
-            f"{cells[2]:>{widths[2]}}  {cells[3]:>{widths[3]}}"
-        )
-
-    lines.append(fmt_line(header))
-    lines.append("-" * len(lines[0]))
-    lines.extend(fmt_line(r) for r in rows)
-    lines.append("-" * len(lines[0]))
+    lines = tables.render([header, *rows], align="<<>>", rule="line", shared=[(2, 3)],
+                          closing_rule=True)
     lines.append(f"side L = {before.side_mm:.0f} mm, method {before.method} / {after.method}")
     geometries = (
         ("odometry, runs before", before.nominal),
@@ -515,6 +505,12 @@ def report_table(before: UmbmarkResult, after: UmbmarkResult) -> str:
             f"ksp_l={c['ksp_l']}"
         )
     return "\n".join(lines) + "\n"
+
+
+def _xy(path: list[Point] | None) -> tuple[list[float], list[float]]:
+    """The x and the y values of a polyline, for plotting (none for a run without paths)."""
+    pts = path or []
+    return [p[0] for p in pts], [p[1] for p in pts]
 
 
 def _first_with_path(runs: Sequence[RunResult], direction: str) -> RunResult | None:
@@ -578,15 +574,15 @@ def render_report(
             ax = fig.add_subplot(grid[1, col])
             run_b, run_a = paths[d]
             if run_b is not None:
-                ax.plot(*zip(*run_b.path_odo, strict=True), color="0.2", linestyle="--",
+                ax.plot(*_xy(run_b.path_odo), color="0.2", linestyle="--",
                         zorder=3, label="odometry (believed)")
-                ax.plot(*zip(*run_b.path_true, strict=True), color="tab:orange",
+                ax.plot(*_xy(run_b.path_true), color="tab:orange",
                         label=f"true, before (run {run_b.index})")
             if run_a is not None:
                 if run_b is None:
-                    ax.plot(*zip(*run_a.path_odo, strict=True), color="0.2", linestyle="--",
+                    ax.plot(*_xy(run_a.path_odo), color="0.2", linestyle="--",
                             zorder=3, label="odometry (believed)")
-                ax.plot(*zip(*run_a.path_true, strict=True), color="tab:green",
+                ax.plot(*_xy(run_a.path_true), color="tab:green",
                         label=f"true, after (run {run_a.index})")
             ax.scatter([0.0], [0.0], marker="s", color="k", label="start")
             ax.set_xlabel("x (mm)")

@@ -13,12 +13,14 @@ import os
 from collections.abc import Callable
 from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass, replace
+from typing import Any
 
 from hil.engine import link
 from hil.engine.bench import TIMINGS, Bench, BenchError, RobotParams
 from hil.plant import PlantParams
 from hil.robot.driver import MS, OP_EQ, SEQ_DONE, RobotDriver, RobotError, Step
 from hil.robot.umbmark import Geometry, RunResult, UmbmarkResult, analyse
+from protocol import supervisor
 
 DIRECTIONS = ("cw", "ccw")
 SIDE_MM = 4000
@@ -67,7 +69,8 @@ class Campaign:
         b = Bench.load(self.bench)
         if b.robot is None:
             raise BenchError(f"bench {self.bench!r} has no [robot]")
-        robot = replace(b.robot, params=self.robot, seed=run_seed, **dict(self.overrides))
+        overrides: dict[str, Any] = dict(self.overrides)  # float fields, checked by RobotSpec
+        robot = replace(b.robot, params=self.robot, seed=run_seed, **overrides)
         nodes = b.nodes
         if self.timing:
             nodes = tuple(replace(n, timing=self.timing) for n in b.nodes)
@@ -135,7 +138,8 @@ def run_square(campaign: Campaign, direction: str, index: int, phase: int,
                              f"{square_timeout_ms(campaign.side_mm):.0f} ms")
         x_odo, y_odo, _ = robot.pose()
         x_true, y_true, _ = robot.truth()
-        path_odo = [(float(p.x), float(p.y)) for p in robot.mean_stream()]
+        path_odo = [(float(p.x), float(p.y))
+                    for p in map(supervisor.ReadMeanReply.of, robot.mean_stream())]
         path_true = [(p.x_mm, p.y_mm) for p in robot.poses[::10]]
     return RunResult(direction, index, x_true - x_odo, y_true - y_odo, path_true, path_odo)
 

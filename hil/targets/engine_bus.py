@@ -33,6 +33,7 @@ from hil.engine.link import BusByte, Outputs
 from hil.targets.observer import Observers
 from protocol.commands import reply_class
 from protocol.decoder import Decoder, ErrorEvent, PacketEvent
+from protocol.directions import REPLY, REQUEST
 from protocol.packet import Packet
 
 _A, _P = ord("A"), ord("P")
@@ -166,8 +167,8 @@ class EngineBus:
 
     def digest(self, out: Outputs) -> None:
         """Take in one run's records: finished transactions, pins, contention, traffic."""
-        for t in out.txns:
-            self._done(t)
+        for txn in out.txns:
+            self._done(txn)
         for t, _b, slaves in out.contentions:
             self.contentions.append((t, slaves))
             self._note(t, "bus contention: TX of " + " and ".join(self.lines[i].name
@@ -193,6 +194,7 @@ class EngineBus:
         self.lines[mc].tx_driven = level
 
     def _done(self, t: link.TxnDone) -> None:
+        tr: Transaction | None
         if t.poll:
             tr = Transaction(Packet.trusted(t.req_id, t.req_cmd), t.mc, True,
                              self.reply_timeout_ms)
@@ -206,8 +208,8 @@ class EngineBus:
         tr.done = True
         if t.status == link.TXN_TIMEOUT:
             tr.error = f"no reply within {tr.timeout_ms} ms"
-            self._note(t.done_ns, f"{describe_packet(tr.packet, 'request')}: {tr.error}")
-        elif t.status == link.TXN_OK:
+            self._note(t.done_ns, f"{describe_packet(tr.packet, REQUEST)}: {tr.error}")
+        elif t.status == link.TXN_OK and t.reply_id is not None and t.reply_cmd is not None:
             tr.reply_packet = Packet.trusted(t.reply_id, t.reply_cmd, t.reply_data)
             tr.reply_ns = t.done_ns
             self._replies.add((t.done_ns, t.reply_id, t.reply_cmd))
@@ -215,6 +217,8 @@ class EngineBus:
         self.history.append(tr)
 
     def _reply_values(self, tr: Transaction, t: link.TxnDone) -> None:
+        if tr.mc is None:  # a broadcast has no reply to count
+            return
         line = self.lines[tr.mc]
         data = t.reply_data
         try:
@@ -233,7 +237,7 @@ class EngineBus:
 
     def observed(self, out: Outputs) -> list[tuple[int, str, object]]:
         """What the observers get of one run, (t, kind, payload): "note" texts, and bus bytes
-        in chunks ("tx" at the start of the first byte, "rx" when the first byte of the
+        in chunks (REQUEST at the start of the first byte, REPLY when the first byte of the
         chunk is complete)."""
         events: list[tuple[int, str, object]] = [(t, "note", text) for t, text in
                                                  self._run_notes]
@@ -242,12 +246,12 @@ class EngineBus:
         t0 = 0
         direction = ""
         for b in sorted(r for r in out.bytes if r.bus == 0):
-            d = "tx" if b.sender == link.SENDER_HOST else "rx"
+            d = REQUEST if b.sender == link.SENDER_HOST else REPLY
             if chunk and d != direction:
                 events.append((t0, direction, bytes(chunk)))
                 chunk = []
             if not chunk:
-                t0 = b.start_ns if d == "tx" else b.done_ns
+                t0 = b.start_ns if d == REQUEST else b.done_ns
                 direction = d
             chunk.append(b.byte)
         if chunk:
@@ -282,9 +286,9 @@ class EngineBus:
         if isinstance(ev, PacketEvent):
             pkt = Packet(ev.id, ev.cmd, ev.data)
             if tx:
-                self._log.append(TrafficRecord(t_ns, "tx", describe_packet(pkt, "request")))
+                self._log.append(TrafficRecord(t_ns, REQUEST, describe_packet(pkt, REQUEST)))
                 return
-            self._log.append(TrafficRecord(t_ns, "rx", describe_packet(pkt, "reply")))
+            self._log.append(TrafficRecord(t_ns, REPLY, describe_packet(pkt, REPLY)))
             key = (t_ns, ev.id, ev.cmd)
             if key in self._replies:
                 self._replies.discard(key)
@@ -292,7 +296,7 @@ class EngineBus:
                 self._unexpected.append(pkt)
         elif isinstance(ev, ErrorEvent) and not tx:
             self._rx_errors.append(ev)
-            self._log.append(TrafficRecord(t_ns, "rx", f"error {ev.code} ({ev.name})"))
+            self._log.append(TrafficRecord(t_ns, REPLY, f"error {ev.code} ({ev.name})"))
 
     @property
     def log(self) -> deque[TrafficRecord]:

@@ -14,10 +14,11 @@ from typing import TYPE_CHECKING
 from hil.emulators.supervisor_bus import McLine, Transaction
 from hil.targets.base import DEBUG_VARS, PIN_EVENTS, PLANT, PWM, CapabilityMissing
 from protocol.commands import Payload
-from protocol.commands import mc as cmds
+from protocol.nodes import mc as cmds
 
 if TYPE_CHECKING:
     from hil.emulators.plant_feed import PlantFeed
+    from hil.targets.engine_plant import EnginePlant
     from hil.targets.rig import Rig
 
 
@@ -92,16 +93,16 @@ class MotorController:
 
     def read_counts(self) -> int:
         """`P`: encoder counts since the last P or A (then reset)."""
-        counts = self.ask(cmds.ReadCounts()).counts
+        counts = cmds.ReadCountsReply.of(self.ask(cmds.ReadCounts())).counts
         return counts
 
     def read_speed(self) -> int:
         """`V`: measured speed, mm/s."""
-        return self.ask(cmds.ReadSpeed()).speed
+        return cmds.ReadSpeedReply.of(self.ask(cmds.ReadSpeed())).speed
 
     def read_current(self) -> int:
         """`C`: motor current, mA."""
-        return self.ask(cmds.ReadCurrent()).current
+        return cmds.ReadCurrentReply.of(self.ask(cmds.ReadCurrent())).current
 
     def read_all(self) -> Payload:
         """`A`: speed, current and counts (counts then reset)."""
@@ -109,11 +110,11 @@ class MotorController:
 
     def read_status(self) -> int:
         """`e`: the latched status (then cleared)."""
-        return self.ask(cmds.ReadStatus()).status
+        return cmds.ReadStatusReply.of(self.ask(cmds.ReadStatus())).status
 
     def version(self) -> str:
         """`R`: the firmware version string."""
-        return self.ask(cmds.ReadVersion()).version
+        return cmds.ReadVersionReply.of(self.ask(cmds.ReadVersion())).version
 
     # ------------------------------------------------------------------ what the harness sees
 
@@ -134,7 +135,7 @@ class MotorController:
         return self.rig.duty[self.index]
 
     @property
-    def plant(self) -> PlantFeed:
+    def plant(self) -> PlantFeed | EnginePlant:
         """The plant this controller drives."""
         self.rig.target.require(PLANT)
         if not self.rig.feeds:
