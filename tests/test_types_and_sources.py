@@ -347,6 +347,7 @@ _DIRECTION_EXCEPTIONS = {
     ("hil/pins.py", "tx"),  # the TX pin
     ("hil/sim/cli.py", "tx"),  # `hil sim`'s JSON key of a byte a UART sent
     ("hil/fuzz/model.py", "reply"),  # left to its owner's rework
+    ("hil/farm/config.py", "reply"),  # a zenoh access-control message type
 }
 
 

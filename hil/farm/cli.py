@@ -36,6 +36,7 @@ from hil.farm.config import (
     open_session,
 )
 from hil.targets.base import Target
+from protocol.directions import SHORT
 
 
 def add_parser(subparsers: Any) -> argparse.ArgumentParser:
@@ -350,7 +351,8 @@ def _jsonable(o: object) -> object:
 
 def _brief(stream: str, items: list[Any]) -> str:
     if stream == "uart":
-        return " ".join(f"{d}{'' if mc < 0 else mc}:{bytes(b).hex()}" for _t, d, mc, b in items)
+        return " ".join(f"{SHORT[d]}{'' if mc < 0 else mc}:{bytes(b).hex()}"
+                        for _t, d, mc, b in items)
     if stream == "pins":
         return " ".join(f"{mc}.{pin}={lvl}" for _t, mc, pin, lvl in items)
     if stream == "pwm":

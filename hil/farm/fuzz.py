@@ -21,6 +21,7 @@ import threading
 from collections.abc import Callable
 from typing import Any
 
+from hil import pins
 from hil.farm.client import FarmError, FirmwareDied, RigGone, ZenohTarget, list_rigs, shared_session
 from hil.fuzz.case import CurrentSense, HeartbeatGap, HoldRx, Send, StallMain
 from hil.fuzz.drivers import (
@@ -115,7 +116,7 @@ class FarmDriver:
             self._base = self.target.now_ns
             return Session(0, None, 0)
         inp = StepInputs()
-        inp.pins += [PinLevel(0, 0, "chip_select", 1), PinLevel(0, 0, "tx_enable", 1)]
+        inp.pins += [PinLevel(0, 0, pins.CHIP_SELECT, 1), PinLevel(0, 0, pins.TX_ENABLE, 1)]
         warm = 12 * MS
         t = HEARTBEAT_PHASE_NS
         while t < warm:
@@ -125,7 +126,7 @@ class FarmDriver:
         startup = ord("9")
         if self.node_id != startup:
             inp.wire.append(WireBytes(1 * MS, fac.raw(startup, ord("I"), bytes((self.node_id,)))))
-        inp.pins.append(PinLevel(3 * MS, 0, "chip_select", 0))
+        inp.pins.append(PinLevel(3 * MS, 0, pins.CHIP_SELECT, 0))
         inp.wire.append(WireBytes(4 * MS, fac.raw(self.node_id, ord("R"), b"")))
         inp.wire.append(WireBytes(9 * MS, fac.status_read(self.node_id)))
         inp.pins.sort(key=lambda p: p.t_ns)
@@ -235,7 +236,7 @@ def _flag_name(bits: int) -> str:
 
 
 def _state(p: PinLevel) -> str:
-    if p.pin == "tx":
+    if p.pin == pins.TX:
         return "driven" if p.level else "z"
     return "1" if p.level else "0"
 

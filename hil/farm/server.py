@@ -41,6 +41,7 @@ from hil.targets.base import (
     UartFault,
     WireBytes,
 )
+from protocol.directions import REPLY, REQUEST
 
 DEFAULT_LEASE_S = 3.0
 MAX_LEASE_S = 600.0
@@ -246,8 +247,8 @@ class ServedRig:
         return wire.encode_step_reply(t.now_ns, out), out
 
     def _publish(self, inputs: StepInputs, out: StepOutputs) -> None:
-        uart = [(w.t_ns, "rx", -1, w.data) for w in inputs.wire]
-        uart += [(c.t_ns, "tx", c.mc, c.data) for c in out.tx]
+        uart = [(w.t_ns, REQUEST, -1, w.data) for w in inputs.wire]
+        uart += [(c.t_ns, REPLY, c.mc, c.data) for c in out.tx]
         now = self.target.now_ns
         for stream, items in (("uart", uart), ("pins", [*inputs.pins, *out.pins]),
                               ("pwm", out.pwm), ("notes", out.notes)):
@@ -317,7 +318,7 @@ class ServedRig:
             write = getattr(t, "write", None)
             if callable(write):  # a port: the bytes go out now
                 write(data)
-                self._put("uart", t.now_ns, [(t.now_ns, "rx", -1, data)])
+                self._put("uart", t.now_ns, [(t.now_ns, REQUEST, -1, data)])
             else:  # a simulator: at the start of the next step
                 self._pending.wire.append(WireBytes(t.now_ns, data))
             return {"now_ns": t.now_ns}
@@ -330,7 +331,7 @@ class ServedRig:
                 raise FarmRefused(f"run {ms} ms: give 1 to 3600000 ms of virtual time")
             reply, out = self._step(t.now_ns + ms * NS_PER_MS, StepInputs())
             self._publish(StepInputs(), out)
-            return {"now_ns": t.now_ns, "tx": [c.data for c in out.tx],
+            return {"now_ns": t.now_ns, "replies": [c.data for c in out.tx],
                     "notes": [n.text for n in out.notes]}
         raise FarmRefused(f"control {op!r}: use {', '.join(keys.CONTROL_OPS)}")
 
@@ -364,7 +365,7 @@ class ServedRig:
     def _answer(self, query: zenoh.Query, fn: Callable[[dict[str, Any]], dict[str, Any]]) -> None:
         payload = query.payload
         try:
-            req = wire.decode(payload.to_bytes(), "request") if payload else {}
+            req = wire.decode(payload.to_bytes(), "control request") if payload else {}
             if not isinstance(req, dict):
                 raise FarmRefused("a request is a map")
             rep = fn(req)

@@ -14,6 +14,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
+from hil import pins
 from hil.engine.bench import Bench, NodeSpec
 from hil.engine.process import SimCrashed, SimError, SimKilled, SimTimeout
 from hil.engine.session import BenchSession
@@ -42,7 +43,7 @@ from hil.targets.base import (
 )
 
 # The rig's pin names (hil/emulators) -> the engine node's input names.
-INPUT_PINS = {"chip_select": "cs", "tx_enable": "txen", "heartbeat": "heartbeat"}
+INPUT_PINS = {pins.CHIP_SELECT: pins.CS, pins.TX_ENABLE: pins.TXEN, pins.HEARTBEAT: pins.HEARTBEAT}
 FLAG_BITS = {"": 0, "framing": v1.FRAMING, "parity": v1.PARITY, "break": v1.BREAK}
 
 
