@@ -147,7 +147,8 @@ def run_batch(cfg: Config, indices: list[int], driver=None) -> BatchResult:
             target.close()
             return res
         board = target.kind == "serial"
-        model = FirmwareModel(cfg.node_id, ctx.line, session.version, session.heartbeat_phase_ns)
+        model = FirmwareModel(cfg.node_id, ctx.line, session.version, session.heartbeat_phase_ns,
+                              ctx.conditions)
         t = session.t0_ns
         planned: list[Planned] = []
         for i in todo:

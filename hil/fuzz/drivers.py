@@ -19,6 +19,7 @@ from dataclasses import dataclass
 
 from hil.engine.bench import Bench
 from hil.fuzz.case import CurrentSense, HeartbeatGap, HoldRx, Send, StallMain
+from hil.fuzz.line import LineTiming
 from hil.fuzz.model import HEARTBEAT_PERIOD_NS, MS, US
 from hil.fuzz.oracle import Observation, PinEdge, TxByte
 from hil.fuzz.packets import PacketFactory
@@ -26,11 +27,14 @@ from hil.fuzz.schedule import Segment
 from hil.sim import link as v1
 from hil.targets.base import TargetError
 from protocol import Decoder, PacketEvent
+from protocol.catalog import default as _catalog
 
 HEARTBEAT_WIDTH_NS = 20 * US
 HEARTBEAT_PHASE_NS = 500 * US  # pulses at 0.5 ms + k ms: away from the case boundaries
 DEFAULT_FIRMWARE = "dspid"
-LEGACY_SIM = {"dspid_sim": "dspid"}  # executable names of reproducers saved before the engine
+LEGACY_SIM = {"dspid_sim": "dspid"}
+_C_STARTUP = _catalog().constants["startup_id"]
+_C_FCY = _catalog().constants["fcy_hz"]  # executable names of reproducers saved before the engine
 
 
 class TargetDied(RuntimeError):
@@ -227,9 +231,26 @@ class SerialDriver:
     """A real motor controller behind a pyserial URL (hil/targets/serial_board.py): bytes
     only, in wall time. Faults that need the UART model, interrupt hold-offs, the heartbeat
     or the current sense are skipped (with the reason); LED and H-bridge checks need pins and
-    are not made; the status is read over the protocol like everything else."""
+    are not made; the status is read over the protocol like everything else.
+
+    What a wall-clock link changes, and how the driver and the model (Conditions) meet it
+    (docs/fuzzing.md "A real board"):
+
+    * the board's chip select is tied high (the harness cannot lower it), so `I` is honoured:
+      `open()` finds the board under its ID or gives it the ID from the start-up ID, and the
+      model never lets a case give it another;
+    * sends that follow each other on the wire go in one `write()` (the model has them back to
+      back; separate writes would let the host's scheduling put gaps inside a packet), and
+      every write waits at least its planned pause after the previous one: a pause can only
+      grow on the host's side; what the link adds either way is the model's
+      `LINK_JITTER_NS`;
+    * a case's replies are read until the supervisor's reply timeout has passed after the last
+      one was due (`reply_timeout_ms` of the target), so they do not leak into the next case.
+    """
 
     kind = "serial"
+    STARTUP_ID = ord(str(_C_STARTUP))
+    BRING_UP_TRIES = 3
 
     def __init__(self, url: str, node_id: int = ord("1"), baud: int = 57600) -> None:
         from hil.targets.serial_board import SerialBoardTarget
@@ -240,7 +261,10 @@ class SerialDriver:
         self.target = SerialBoardTarget(url, baud=baud)
         self.capabilities = self.target.capabilities
         self.firmware = url
-        self.latency_ns = 50 * MS  # USB adapter and host scheduling, on top of line time
+        # how late a reply may be and still count: the supervisor's reply timeout for a board
+        # (USB adapter and host scheduling on top of line time)
+        self.latency_ns = self.target.reply_timeout_ms * MS
+        self.byte_ns = LineTiming(int(_C_FCY), baud).byte_ns
 
     @property
     def description(self) -> str:
@@ -248,37 +272,98 @@ class SerialDriver:
         return self.target.description
 
     def open(self) -> Session:
-        """Open the port; time starts now."""
+        """Open the port, find the board under its ID (or give it the ID from the start-up
+        ID), learn its version with `R`, clear its status with `e`; time starts then."""
         try:
             self.target.open()
         except TargetError as e:
             raise TargetUnavailable(f"{self.url}: {e}") from e
-        return Session(0, None, 0)
+        try:
+            version = self._bring_up()
+        except TargetError as e:
+            self.target.close()
+            raise TargetDied("crash", str(e)) from e
+        except TargetUnavailable:
+            self.target.close()
+            raise
+        return Session(0, version, 0)
+
+    def _bring_up(self) -> bytes:
+        fac = PacketFactory()
+        me, startup = self.node_id, self.STARTUP_ID
+        version = self._ask(fac.raw(me, ord("R"), b""), me, ord("R"))
+        if version is None and me != startup:
+            if self._ask(fac.raw(startup, ord("R"), b""), startup, ord("R")) is not None:
+                self.target.write(fac.raw(startup, ord("I"), bytes((me,))))
+                version = self._ask(fac.raw(me, ord("R"), b""), me, ord("R"))
+        if version is None:
+            raise TargetUnavailable(
+                f"{self.url}: no board answers `R` as {chr(me)!r} (nor as the start-up ID "
+                f"{chr(startup)!r}, to be given {chr(me)!r} with `I`) within "
+                f"{self.latency_ns // MS} ms, {self.BRING_UP_TRIES} tries each: is it powered, "
+                f"on this port at {self.baud} baud, with its chip select (CN5) and TX enable "
+                f"(INT1) tied high? Or give its ID with --id (docs/fuzzing.md \"A real board\")")
+        if self._ask(fac.status_read(me), me, ord("e")) is None:
+            raise TargetUnavailable(f"{self.url}: the board answered `R` as {chr(me)!r} but "
+                                    f"not `e` (docs/fuzzing.md \"A real board\")")
+        return version
+
+    def _ask(self, request: bytes, node_id: int, cmd: int) -> bytes | None:
+        """Write a request and wait up to the reply timeout for its reply (a few tries: a
+        board just opened may miss the first); its data, or None."""
+        for _ in range(self.BRING_UP_TRIES):
+            self.target.received()  # what came before is no reply to this
+            self.target.write(request)
+            dec = Decoder()
+            end = self.target.now_ns + self.latency_ns
+            while self.target.now_ns < end:
+                for _t, chunk in self.target.received():
+                    for ev in dec.feed(chunk):
+                        if isinstance(ev, PacketEvent) and ev.id == node_id and ev.cmd == cmd:
+                            return ev.data
+                time.sleep(0.001)
+        return None
+
+    def _writes(self, seg: Segment) -> list[tuple[int, bytes]]:
+        """The segment's sends as writes: a send that starts within a byte time of the end of
+        the one before on the wire (or before it) joins its write."""
+        out: list[tuple[int, bytearray]] = []
+        wire_free = float("-inf")
+        for t, data in sorted(((p.case.start_ns + a.t, a.data) for p in seg.cases
+                               for a in p.case.actions if isinstance(a, Send)),
+                              key=lambda w: w[0]):
+            if out and t <= wire_free + self.byte_ns:
+                out[-1][1].extend(data)
+            else:
+                out.append((t, bytearray(data)))
+            wire_free = max(t, wire_free) + len(data) * self.byte_ns
+        return [(t, bytes(d)) for t, d in out]
 
     def run(self, seg: Segment) -> Observation:
-        """Write each send when its time comes (from now), read what arrives until the
-        segment is over plus the board's reply latency. Times in the observation are the
-        segment's own, so the oracle can attribute replies to cases."""
+        """Write each write when its time comes (from now, never sooner after the previous
+        write than planned), read what arrives until the segment is over plus the reply
+        timeout. Times in the observation are the segment's own, so the oracle can attribute
+        replies to cases."""
         obs = Observation()
-        now = self.target.now_ns
-        base = now - seg.start_ns
-        writes = sorted(((p.case.start_ns + a.t, a.data) for p in seg.cases
-                         for a in p.case.actions if isinstance(a, Send)), key=lambda w: w[0])
+        base = self.target.now_ns - seg.start_ns
+        late = 0  # how far the writes run behind the plan: it only grows
         try:
-            for t, data in writes:
-                while self.target.now_ns - base < t:
+            for t, data in self._writes(seg):
+                due = base + t + late
+                while (now := self.target.now_ns) < due:
                     self._read(obs, base)
-                    left = (t - self.target.now_ns + base) / 1e9
-                    time.sleep(min(0.0005, max(0.0, left)))
+                    time.sleep(min(0.0005, (due - now) / 1e9))
+                late = max(late, self.target.now_ns - base - t)
                 self.target.write(data)
-            while self.target.now_ns - base < seg.end_ns + self.latency_ns:
+            end = base + seg.end_ns + late + self.latency_ns
+            while self.target.now_ns < end:
                 self._read(obs, base)
                 time.sleep(0.0005)
         except TargetError as e:
             raise TargetDied("crash", str(e)) from e
         self._read(obs, base)
         # a board answers late: everything read belongs to this segment's (single) case
-        obs.tx = [TxByte(min(t, seg.end_ns - 1), b) for t, b in obs.tx]
+        obs.tx = [TxByte(min(max(t, seg.start_ns), seg.end_ns - 1), b) for t, b in obs.tx]
         return obs
 
     def _read(self, obs: Observation, base: int) -> None:

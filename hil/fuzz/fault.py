@@ -22,6 +22,7 @@ from dataclasses import dataclass, field
 
 from hil.fuzz.case import Action, Send
 from hil.fuzz.line import LineTiming
+from hil.fuzz.model import Conditions
 from hil.fuzz.packets import PacketFactory
 from hil.targets.base import ANALOG as ANALOG
 from hil.targets.base import IRQ_HOLD as IRQ_HOLD
@@ -60,6 +61,11 @@ class GenContext:
     factory: PacketFactory = field(default_factory=PacketFactory)
     line: LineTiming = field(default_factory=LineTiming.from_catalog)
     capabilities: frozenset[str] = frozenset()
+
+    @property
+    def conditions(self) -> Conditions:
+        """What the model may assume on this target (virtual time, or a wall-clock link)."""
+        return Conditions.for_capabilities(self.capabilities)
 
     @property
     def other_ids(self) -> tuple[int, ...]:

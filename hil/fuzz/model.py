@@ -35,6 +35,7 @@ from hil.fuzz.case import (
     StallMain,
 )
 from hil.fuzz.line import LineTiming
+from hil.targets.base import PINS, VIRTUAL_TIME
 from protocol import PacketEvent, ReferenceDecoder, decode_payload
 from protocol.catalog import default
 
@@ -87,6 +88,8 @@ HOLD_EDGE_NS = 2 * US
 MC = _CAT.nodes["mc"].by_cmd()
 READ_STATUS = ord("e")
 SET_SPEED = ord("W")
+SET_ID = ord("I")
+ASSIGNABLE_IDS = frozenset(str(_C["assignable_ids"]).encode())
 # Reply fields that are zero whatever the case does: the wheel never turns in a campaign.
 AT_REST_FIELDS = {"counts": 0, "speed": 0}
 
@@ -106,6 +109,36 @@ class LayerInput(NamedTuple):
     role: str = ""
 
 
+# A board on a wall-clock link (a serial port: a USB adapter, the real-time simulator's pty):
+# how far the link may move a pause between two writes, either way, on its way to the
+# firmware's UART. The harness times its writes from the host's clock (late by its scheduling,
+# never early: hil/fuzz/drivers.py SerialDriver), a USB adapter sends in 1 ms frames, and the
+# real-time simulator takes the pty's bytes at the start of its 1 ms slices, which can lag the
+# wall clock on a loaded host (docs/fuzzing.md "A real board").
+LINK_JITTER_NS = 4 * MS
+
+
+@dataclass(frozen=True, slots=True)
+class Conditions:
+    """What the model may assume about the link and the board around the firmware.
+
+    `link_jitter_ns`: how far a pause between two writes may move (0: inputs are placed to
+    the nanosecond, virtual time). `set_id_honoured`: the chip select is asserted, so an `I`
+    takes effect (the harness cannot lower it on a board: its CN5 is tied high). `at_rest`:
+    the wheel never turns (no plant on the simulator's bench), so counts and speed read 0."""
+
+    link_jitter_ns: int = 0
+    set_id_honoured: bool = False
+    at_rest: bool = True
+
+    @classmethod
+    def for_capabilities(cls, capabilities: frozenset[str]) -> Conditions:
+        """The simulator's bench in virtual time, or a board on a wall-clock link."""
+        if VIRTUAL_TIME in capabilities:
+            return cls()
+        return cls(LINK_JITTER_NS, PINS not in capabilities, False)
+
+
 class StatusRead(NamedTuple):
     """The status read `e` completed at t_ns must return `status`."""
 
@@ -115,6 +148,11 @@ class StatusRead(NamedTuple):
 
 class Ambiguous(ValueError):
     """The case's outcome depends on timing the model cannot pin down."""
+
+
+class Unfollowable(Ambiguous):
+    """The case would change the board in a way the campaign cannot follow on this target (an
+    `I` honoured under an asserted chip select gives the board another ID): drawn again."""
 
 
 @dataclass(slots=True)
@@ -171,8 +209,10 @@ class FirmwareModel:
         line: LineTiming | None = None,
         version: bytes | None = None,
         heartbeat_phase_ns: int = 0,
+        conditions: Conditions | None = None,
     ) -> None:
         self.node_id = node_id
+        self.cond = conditions or Conditions()
         self.line = line or LineTiming.from_catalog()
         self.version = version
         self.hb_phase = heartbeat_phase_ns
@@ -278,7 +318,7 @@ class FirmwareModel:
         elif length is None and self.version is not None:
             data = self.version
             length = len(data)
-        else:
+        elif self.cond.at_rest:
             names = {f.name for f in command.reply}
             fields = {k: v for k, v in AT_REST_FIELDS.items() if k in names}
         n = 5 + (length if length is not None else 63)
@@ -310,6 +350,10 @@ class FirmwareModel:
             if type(ev) is PacketEvent:
                 last = ev.offset + 4 + len(ev.data)
                 t = times[last]
+                if (ev.cmd == SET_ID and self.cond.set_id_honoured
+                        and ev.data[0] in ASSIGNABLE_IDS and ev.data[0] != self.node_id):
+                    raise Unfollowable(f"an I would make the board {chr(ev.data[0])!r} (its "
+                                       f"chip select is asserted)")
                 if ev.cmd == SET_SPEED and self._overload:
                     self._overload = False
                     if not self._hb_lost:
@@ -338,8 +382,10 @@ class FirmwareModel:
         """A byte or fault at t while a packet is open: no timeout, or a sure one."""
         if self.dec.is_open:
             gap = t - self._open_last
-            lo = (TIMEOUT_TICKS - 1) * TICK_NS - PHASE_MARGIN_NS
-            hi = TIMEOUT_TICKS * TICK_NS + PHASE_MARGIN_NS
+            # bytes back to back on the wire go in one write: no link moves them apart
+            j = self.cond.link_jitter_ns if gap >= 2 * self._byte_ns else 0
+            lo = (TIMEOUT_TICKS - 1) * TICK_NS - PHASE_MARGIN_NS - j
+            hi = TIMEOUT_TICKS * TICK_NS + PHASE_MARGIN_NS + j
             if lo <= gap <= hi:
                 raise Ambiguous(f"a gap of {gap} ns in an open packet is 4-5 ticks")
 
@@ -417,7 +463,8 @@ class FirmwareModel:
         self._run(items, out)
         quiet = max(last_input, self._windows_end)
         if self.dec.is_open:
-            quiet = max(quiet, self._open_last + TIMEOUT_TICKS * TICK_NS + PHASE_MARGIN_NS)
+            quiet = max(quiet, self._open_last + TIMEOUT_TICKS * TICK_NS + PHASE_MARGIN_NS
+                        + self.cond.link_jitter_ns)
         out.quiet_ns = quiet
         out.end_ns = max(quiet, self._tx_free) + SLACK_NS
         return out

@@ -81,7 +81,8 @@ class Truncated(Fault):
         raw = ctx.factory.request(rng, ctx.target_id(rng))
         keep = rng.randint(1, len(raw) - 1)
         s, t = sends(rng, ctx, raw[:keep], t)
-        t += SURE_TIMEOUT_NS + rng.randrange(0, 3 * MS)
+        # on a wall-clock link the silence may shrink by the link's jitter on its way
+        t += SURE_TIMEOUT_NS + ctx.conditions.link_jitter_ns + rng.randrange(0, 3 * MS)
         return acts + s + _trailer(rng, ctx, t), f"{keep} of {len(raw)} bytes, then silence"
 
 

@@ -75,7 +75,8 @@ def replay(make_target: Callable[[], object], ctx: GenContext, cases: list[Case]
             session = target.open()
         except TargetDied as d:
             return Outcome(death=d)
-        model = FirmwareModel(ctx.node_id, ctx.line, session.version, session.heartbeat_phase_ns)
+        model = FirmwareModel(ctx.node_id, ctx.line, session.version, session.heartbeat_phase_ns,
+                              ctx.conditions)
         t = session.t0_ns
         planned = []
         for c in cases:
@@ -85,9 +86,16 @@ def replay(make_target: Callable[[], object], ctx: GenContext, cases: list[Case]
                 return Outcome(invalid=str(exc))
             planned.append(Planned(c, exp))
             t = c.start_ns + c.duration_ns
-        judge = Judge(model, check_leds="pins" in getattr(target, "observes", {"pins"}))
+        # a board in wall time is judged as the campaign judges it: one case per segment, no
+        # pins, no reply latency (hil/fuzz/campaign.py run_batch)
+        board = getattr(target, "kind", "") == "serial"
+        judge = Judge(model, check_leds=not board and "pins" in getattr(target, "observes",
+                                                                         {"pins"}),
+                      check_alive=not board, check_timing=not board)
+        segs = [s for p in planned for s in segments([p], p.case.start_ns)] if board else \
+            segments(planned, session.t0_ns)
         verdicts: list[Verdict] = []
-        for seg in segments(planned, session.t0_ns):
+        for seg in segs:
             try:
                 obs = target.run(seg)
             except TargetDied as d:
