@@ -245,7 +245,9 @@ class SerialDriver:
       grow on the host's side; what the link adds either way is the model's
       `LINK_JITTER_NS`;
     * a case's replies are read until the supervisor's reply timeout has passed after the last
-      one was due (`reply_timeout_ms` of the target), so they do not leak into the next case.
+      one was due (`reply_timeout_ms` of the target), so they do not leak into the next case;
+    * the board has a motor: `H` after every case stops what a fuzzed `W` started before the
+      overload guard (-30 after 500 ms over the limit) can trip.
     """
 
     kind = "serial"
@@ -265,6 +267,10 @@ class SerialDriver:
         # (USB adapter and host scheduling on top of line time)
         self.latency_ns = self.target.reply_timeout_ms * MS
         self.byte_ns = LineTiming(int(_C_FCY), baud).byte_ns
+        # `H` after every case: a fuzzed speed runs for one case and its reply timeout at most
+        # (under 100 ms), never the overload guard's 500 ms, so no -30 can latch on a board
+        # with a motor; H has no reply and latches nothing
+        self._halt = PacketFactory.raw(node_id, ord("H"), b"")
 
     @property
     def description(self) -> str:
@@ -303,6 +309,7 @@ class SerialDriver:
                 f"{self.latency_ns // MS} ms, {self.BRING_UP_TRIES} tries each: is it powered, "
                 f"on this port at {self.baud} baud, with its chip select (CN5) and TX enable "
                 f"(INT1) tied high? Or give its ID with --id (docs/fuzzing.md \"A real board\")")
+        self.target.write(self._halt)  # a wheel an earlier campaign left turning stops
         if self._ask(fac.status_read(me), me, ord("e")) is None:
             raise TargetUnavailable(f"{self.url}: the board answered `R` as {chr(me)!r} but "
                                     f"not `e` (docs/fuzzing.md \"A real board\")")
@@ -359,6 +366,7 @@ class SerialDriver:
             while self.target.now_ns < end:
                 self._read(obs, base)
                 time.sleep(0.0005)
+            self.target.write(self._halt)
         except TargetError as e:
             raise TargetDied("crash", str(e)) from e
         self._read(obs, base)

@@ -1,0 +1,138 @@
+"""`hil fuzz` against a board on a serial port: the real-time simulator behind its pty, driven
+exactly as a board behind a USB adapter (bytes only, wall time). The real firmware must give
+no finding; the checksum-skipping mutant, run the same way, must still be caught. The model's
+wall-clock conditions and the driver's writes are checked on their own first."""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+from collections.abc import Iterator
+from pathlib import Path
+
+import pytest
+from fuzz_support import MUTANT, sim_exe
+
+from hil.engine.process import engine_program
+from hil.fuzz import campaign
+from hil.fuzz.campaign import Config, run
+from hil.fuzz.case import Case, Send
+from hil.fuzz.drivers import SerialDriver, TargetUnavailable
+from hil.fuzz.model import LINK_JITTER_NS, Conditions, FirmwareModel, Unfollowable
+from hil.fuzz.packets import PacketFactory
+from hil.fuzz.schedule import Planned, Segment
+from hil.targets.base import PINS, SERIAL, VIRTUAL_TIME
+
+ID = ord("1")
+FAC = PacketFactory()
+
+
+def test_conditions_of_a_board_and_of_the_simulator():
+    board = Conditions.for_capabilities(frozenset({SERIAL}))
+    assert board == Conditions(LINK_JITTER_NS, set_id_honoured=True, at_rest=False)
+    assert Conditions.for_capabilities(frozenset({SERIAL, PINS, VIRTUAL_TIME})) == Conditions()
+
+
+def test_an_honoured_id_change_is_drawn_again_but_its_own_id_is_not():
+    board = Conditions.for_capabilities(frozenset({SERIAL}))
+    model = FirmwareModel(ID, conditions=board)
+    with pytest.raises(Unfollowable, match="'2'"):
+        model.apply(0, [Send(0, FAC.raw(ID, ord("I"), b"2"))])
+    exp = model.apply(0, [Send(0, FAC.raw(ID, ord("I"), b"1")),
+                          Send(2_000_000, FAC.raw(ID, ord("P"), b""))])
+    assert [chr(r.cmd) for r in exp.replies] == ["P"]
+    # under a lowered chip select (the simulator's bench) the same I changes nothing
+    FirmwareModel(ID).apply(0, [Send(0, FAC.raw(ID, ord("I"), b"2"))])
+
+
+def test_on_a_board_counts_and_speed_are_not_held_to_zero():
+    request = [Send(0, FAC.raw(ID, ord("A"), b""))]
+    sim = FirmwareModel(ID).apply(0, request)
+    board = FirmwareModel(ID, conditions=Conditions.for_capabilities(frozenset())).apply(
+        0, request)
+    assert sim.replies[0].fields == {"counts": 0, "speed": 0}
+    assert board.replies[0].fields == {} and board.replies[0].length == sim.replies[0].length
+
+
+def test_a_read_after_a_cut_packet_waits_for_the_links_jitter_too():
+    cut = [Send(0, FAC.raw(ID, ord("W"), b"\x00\x10")[:3])]
+    sim = FirmwareModel(ID).apply(0, cut)
+    board = FirmwareModel(ID, conditions=Conditions.for_capabilities(frozenset())).apply(0, cut)
+    assert board.quiet_ns - sim.quiet_ns == LINK_JITTER_NS
+
+
+def test_sends_back_to_back_on_the_wire_go_in_one_write():
+    drv = SerialDriver("loop://")
+    byte = drv.byte_ns
+    a = FAC.raw(ID, ord("P"), b"")
+    case = Case(0, "valid", [Send(0, a[:2]), Send(int(2 * byte) + 1, a[2:]),
+                             Send(int(20 * byte), a), Send(int(20 * byte), FAC.status_read(ID))])
+    case.start_ns = 1000
+    writes = drv._writes(Segment(1000, 10**9, [Planned(case, None)]))  # type: ignore[arg-type]
+    assert writes == [(1000, a), (1000 + int(20 * byte), a + FAC.status_read(ID))]
+
+
+# ---------------------------------------------------------------------- over the pty
+
+
+def _pty_sim(firmware: str) -> Iterator[str]:
+    proc = subprocess.Popen([sys.executable, "-m", "hil.cli", "sim", firmware, "--realtime",
+                             "--pty"], stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                            text=True)
+    try:
+        assert proc.stdout is not None
+        line = proc.stdout.readline()
+        assert line, f"hil sim {firmware} --realtime --pty: {proc.stderr.read()}"  # type: ignore[union-attr]
+        yield json.loads(line)["pty"]
+    finally:
+        proc.terminate()
+        proc.wait(timeout=10)
+
+
+def _needs(name: str) -> Path:
+    exe = sim_exe(name)
+    if not engine_program().exists():
+        pytest.skip(f"{engine_program()} is not built (make -C firmware)")
+    return exe
+
+
+@pytest.fixture
+def dspid_pty() -> Iterator[str]:
+    yield from _pty_sim(str(_needs("dspid")))
+
+
+@pytest.fixture
+def mutant_pty() -> Iterator[str]:
+    yield from _pty_sim(str(_needs(MUTANT)))
+
+
+def test_a_campaign_over_the_pty_gives_no_finding_on_the_real_firmware(dspid_pty, tmp_path):
+    result = run(Config(target=dspid_pty, cases=80, seed=1, jobs=1, minimise=False,
+                        reproducers=tmp_path))
+    assert result.failed == 0, campaign.summary_table(result)
+    assert result.cases == 80 and len(result.counts) >= 8  # the faults a board can take
+    assert "framing" in result.skipped and "heartbeat_lost" in result.skipped
+
+
+def test_the_checksum_skipping_mutant_is_still_caught_over_the_pty(mutant_pty, dspid_pty,
+                                                                   tmp_path):
+    cfg = {"cases": 15, "seed": 3, "jobs": 1, "minimise": False, "faults": ["checksum"],
+           "reproducers": tmp_path}
+    bad = run(Config(target=mutant_pty, **cfg))
+    good = run(Config(target=dspid_pty, **cfg))
+    assert good.failed == 0, campaign.summary_table(good)
+    assert bad.failed >= 5, campaign.summary_table(bad)
+    assert {f.signature for f in bad.findings} <= {"checksum:status", "checksum:replies",
+                                                   "checksum:recovery"}
+
+
+def test_a_board_that_answers_under_no_known_id_is_refused_with_the_reason(dspid_pty):
+    drv = SerialDriver(dspid_pty, node_id=ord("2"))
+    drv.open()  # gives the board '2' from the start-up ID
+    drv.close()
+    with pytest.raises(TargetUnavailable, match="no board answers `R` as '1'.*--id"):
+        SerialDriver(dspid_pty, node_id=ord("1")).open()
+    again = SerialDriver(dspid_pty, node_id=ord("2"))
+    assert again.open().version == b"dsPID 1.0.0 dsPIC30F4012"
+    again.close()
