@@ -32,9 +32,9 @@ from protocol.catalog import default as _catalog
 HEARTBEAT_WIDTH_NS = 20 * US
 HEARTBEAT_PHASE_NS = 500 * US  # pulses at 0.5 ms + k ms: away from the case boundaries
 DEFAULT_FIRMWARE = "dspid"
-LEGACY_SIM = {"dspid_sim": "dspid"}
+LEGACY_SIM = {"dspid_sim": "dspid"}  # executable names of reproducers saved before the engine
 _C_STARTUP = _catalog().constants["startup_id"]
-_C_FCY = _catalog().constants["fcy_hz"]  # executable names of reproducers saved before the engine
+_C_FCY = _catalog().constants["fcy_hz"]
 
 
 class TargetDied(RuntimeError):
