@@ -28,6 +28,7 @@ from hil.targets.base import (
     WireBytes,
 )
 from hil.targets.rig import Rig
+from protocol.directions import REQUEST
 
 pytestmark = needs_sim
 
@@ -210,7 +211,7 @@ def test_farm_watch_prints_the_telemetry_and_reports_no_loss(farm, session):
     err = watch.stderr.read()
     assert watch.returncode == 0, err
     first = json.loads(lines[0])
-    assert first["stream"] == "uart" and first["items"][0][1] == "rx"
+    assert first["stream"] == "uart" and first["items"][0][1] == REQUEST
     summary = json.loads(err.strip().splitlines()[-1])
     assert summary["streams"]["uart"]["lost"] == 0
     assert summary["streams"]["uart"]["received"] == len(lines)
