@@ -53,26 +53,11 @@ def test_mypy_checks_the_package_paths_and_runs_in_ci() -> None:
     assert any(d.startswith("mypy") for d in PYPROJECT["project"]["optional-dependencies"]["dev"])
 
 
-def test_each_module_left_unchecked_still_has_errors(tmp_path: Path) -> None:
-    """The list of modules mypy does not report yet may only shrink: one that became clean
-    must leave the list (and is then checked like every other)."""
+def test_no_module_is_exempt_from_mypy() -> None:
+    """Every module is checked: no override switches a module's errors off."""
     cfg = PYPROJECT["tool"]["mypy"]
-    listed = [o for o in cfg["overrides"] if o.get("ignore_errors")]
-    assert len(listed) == 1
-    modules = listed[0]["module"]
-    text = (ROOT / "pyproject.toml").read_text(encoding="utf-8")
-    without = text.replace("ignore_errors = true", "ignore_errors = false")
-    assert without != text
-    alt = tmp_path / "pyproject.toml"
-    alt.write_text(without, encoding="utf-8")
-    targets = [arg for m in modules for arg in ("-m", m)]  # those modules and what they import
-    proc = _mypy("--config-file", str(alt), "--cache-dir", str(tmp_path / "cache"), *targets)
-    reported = {
-        m[1].replace("/", ".").removesuffix(".__init__")
-        for m in re.finditer(r"^([\w/]+)\.py:\d+: error", proc.stdout, re.M)
-    }
-    clean = [m for m in modules if m not in reported]
-    assert not clean, f"these modules are clean now; take them off the ignore list: {clean}"
+    exempt = [o["module"] for o in cfg["overrides"] if o.get("ignore_errors")]
+    assert not exempt, f"modules whose mypy errors are switched off: {exempt}"
 
 
 def test_the_stub_makes_payload_fields_typed(tmp_path: Path) -> None:

@@ -108,6 +108,18 @@ class LayerInput(NamedTuple):
     value: int | float
     role: str = ""
 
+    def entry(self) -> tuple[int, int]:
+        """An order-0 item's (kind, value): a queue entry's kind and its byte."""
+        if not (isinstance(self.kind, int) and isinstance(self.value, int)):
+            raise TypeError(f"not a layer-2 queue entry: {self}")
+        return self.kind, self.value
+
+    def end_ns(self) -> int:
+        """An order-1 or order-2 item's value: the end of its stall or latch window, ns."""
+        if not isinstance(self.value, int):
+            raise TypeError(f"no end time: {self}")
+        return self.value
+
 
 # A board on a wall-clock link (a serial port: a USB adapter, the real-time simulator's pty):
 # how far the link may move a pause between two writes, either way, on its way to the
@@ -436,13 +448,13 @@ class FirmwareModel:
         # What layers 1-2 hand on, before the queue.
         items: list[LayerInput] = []
         last_input = start_ns
-        for a in sorted((a for a in actions if type(a) is Send), key=lambda a: a.t):
-            t0 = max(start_ns + a.t, line.to_ns(self._wire_free_cycle))
-            done, self._wire_free_cycle = line.frames(t0, len(a.data))
+        for snd in sorted((a for a in actions if type(a) is Send), key=lambda a: a.t):
+            t0 = max(start_ns + snd.t, line.to_ns(self._wire_free_cycle))
+            done, self._wire_free_cycle = line.frames(t0, len(snd.data))
             for i, t in enumerate(done):
-                fl = a.flag(i)
-                b = 0 if fl & BREAK else a.data[i]
-                items.append(LayerInput(t, 0, 1 if fl & (FRAMING | BREAK) else 0, b, a.role))
+                fl = snd.flag(i)
+                b = 0 if fl & BREAK else snd.data[i]
+                items.append(LayerInput(t, 0, 1 if fl & (FRAMING | BREAK) else 0, b, snd.role))
             if done:
                 last_input = max(last_input, done[-1])
         items.sort(key=lambda it: it.t)
@@ -547,11 +559,11 @@ class FirmwareModel:
                     else:
                         lost = True
                     continue
-                self._deliver(t, kind, value, it.role, role_at, out)
+                self._deliver(t, *it.entry(), it.role, role_at, out)
             elif kind == "stall":
                 if self.dec.is_open or stall_end >= 0:
                     raise Ambiguous("a stall starts while a packet is open")
-                length = value - t
+                length = it.end_ns() - t
                 if (TIMEOUT_TICKS - 1) * TICK_NS - PHASE_MARGIN_NS <= length <= (
                     TIMEOUT_TICKS + 1
                 ) * TICK_NS + PHASE_MARGIN_NS:
@@ -559,15 +571,15 @@ class FirmwareModel:
                 pre = self.dec.advance(t // US)
                 if pre:
                     self._events(pre, role_at, out)
-                stall_end = value
+                stall_end = it.end_ns()
             elif kind == "hb_lost":
                 self._hb_lost = True
-                self._latch(CODE["heartbeat_lost"], t, value, out)
-                self._hbridge(0, t, value)
+                self._latch(CODE["heartbeat_lost"], t, it.end_ns(), out)
+                self._hbridge(0, t, it.end_ns())
             elif kind == "hb_back":
                 self._hb_lost = False
                 if not self._overload:
-                    self._hbridge(1, t, value)
+                    self._hbridge(1, t, it.end_ns())
             elif kind == "current":
                 ma = value / SENSE_V_PER_A * 1000
                 if ma > OVERLOAD_LIMIT_MA and over_since is None:
@@ -583,8 +595,8 @@ class FirmwareModel:
             elif kind == "overload":
                 if over_since is not None and not self._overload:
                     self._overload = True
-                    self._latch(CODE["current_overload"], t, value, out)
-                    self._hbridge(0, t, value)
+                    self._latch(CODE["current_overload"], t, it.end_ns(), out)
+                    self._hbridge(0, t, it.end_ns())
         if stall_end >= 0:
             self._release(stall_end, queued, lost, role_at, out)
 
@@ -595,7 +607,7 @@ class FirmwareModel:
         handled in [t, t + (k + 1) CATCHUP_NS_PER_ENTRY], and so is what it latches."""
         self._catchup_from = t
         for k, it in enumerate(queued):
-            self._deliver(t + (k + 1) * CATCHUP_NS_PER_ENTRY, it.kind, it.value, it.role,
+            self._deliver(t + (k + 1) * CATCHUP_NS_PER_ENTRY, *it.entry(), it.role,
                           role_at, out, timed=False)
         if lost:
             self._deliver(t + (len(queued) + 1) * CATCHUP_NS_PER_ENTRY, 3, 0, "", role_at, out,
