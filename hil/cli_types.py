@@ -3,6 +3,8 @@
 from __future__ import annotations
 
 import argparse
+import os
+from pathlib import Path
 
 
 def _int(text: str) -> int:
@@ -26,3 +28,17 @@ def non_negative_int(text: str) -> int:
     if n < 0:
         raise argparse.ArgumentTypeError(f"{n} is not allowed: give a whole number >= 0")
     return n
+
+
+def out_folder_problem(out: Path, option: str = "--out") -> str | None:
+    """Why `out` cannot be an output folder (it is created when missing), or None."""
+    if out.exists() and not out.is_dir():
+        return f"{option} {out}: is a file, not a folder; give a folder (created when missing)"
+    parent = out
+    while not parent.exists():
+        parent = parent.parent
+    if not parent.is_dir():
+        return f"{option} {out}: {parent} is a file, so the folder cannot be created there"
+    if not os.access(parent, os.W_OK | os.X_OK):
+        return f"{option} {out}: {parent} is not writable; give a folder you can write to"
+    return None

@@ -4,13 +4,12 @@ from __future__ import annotations
 
 import argparse
 import functools
-import os
 import signal
 import sys
 import threading
 from pathlib import Path
 
-from hil.cli_types import non_negative_int
+from hil.cli_types import non_negative_int, out_folder_problem
 from hil.demo import DEFAULT_OUT, ROBOT_SIDE_MM, run, write_report
 from hil.engine.bench import BenchError
 from hil.fixtures import FixtureError
@@ -85,20 +84,6 @@ def _demo(args: argparse.Namespace) -> int:
     return _run(args)
 
 
-def _out_problem(out: Path) -> str | None:
-    """Why `out` cannot be the output folder (it is created when missing), or None."""
-    if out.exists() and not out.is_dir():
-        return f"--out {out}: is a file, not a folder; give a folder (created when missing)"
-    parent = out
-    while not parent.exists():
-        parent = parent.parent
-    if not parent.is_dir():
-        return f"--out {out}: {parent} is a file, so the folder cannot be created there"
-    if not os.access(parent, os.W_OK | os.X_OK):
-        return f"--out {out}: {parent} is not writable; give a folder you can write to"
-    return None
-
-
 def _run(args: argparse.Namespace) -> int:
     if args.out is None:
         args.out = RUN_OUT / Path(args.scenario).stem
@@ -107,7 +92,7 @@ def _run(args: argparse.Namespace) -> int:
     except ValueError as e:
         print(f"hil run: --target: {e}", file=sys.stderr)
         return 2
-    problem = _out_problem(args.out)
+    problem = out_folder_problem(args.out)
     if problem is not None:
         print(f"hil {getattr(args, 'command', 'run')}: {problem}", file=sys.stderr)
         return 2

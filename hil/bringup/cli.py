@@ -14,7 +14,6 @@ being out of reach does not change it: the runs are spooled for `hil bringup db 
 from __future__ import annotations
 
 import argparse
-import os
 import sys
 import time
 from pathlib import Path
@@ -24,7 +23,7 @@ from hil import fixtures, schemas
 from hil.bringup import report_cli
 from hil.bringup.defaults import DEFAULT_OUT, SERIAL_PATTERN, SQLITE_NAME
 from hil.bringup.faults import FAULTS, check_fault
-from hil.cli_types import non_negative_int, positive_int
+from hil.cli_types import non_negative_int, out_folder_problem, positive_int
 from hil.targets import check_target
 
 if TYPE_CHECKING:
@@ -107,17 +106,6 @@ def add_parser(subparsers: argparse._SubParsersAction) -> None:
     report_cli.add_report_parser(sub)
 
 
-def _out_problem(out: Path) -> str | None:
-    if out.exists() and not out.is_dir():
-        return f"--out {out}: is a file, not a folder; give a folder (created when missing)"
-    parent = out
-    while not parent.exists():
-        parent = parent.parent
-    if not parent.is_dir() or not os.access(parent, os.W_OK | os.X_OK):
-        return f"--out {out}: {parent} is not a writable folder; give a folder you can write to"
-    return None
-
-
 def parse_faults(items: list[str], slots: int) -> dict[int, str]:
     """--fault SLOT:NAME items as {slot: name}; InputError names the bad one."""
     out: dict[int, str] = {}
@@ -188,7 +176,7 @@ def plan(args: argparse.Namespace, stdin: TextIO) -> Station:
         raise InputError(f"--page-hold {args.page_hold:g}: give seconds >= 0")
     limits = procedure.load_limits(args.limits)
     out = args.out or DEFAULT_OUT
-    problem = _out_problem(out)
+    problem = out_folder_problem(out)
     if problem:
         raise InputError(problem)
     known = None
