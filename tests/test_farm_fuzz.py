@@ -17,7 +17,7 @@ from farm_support import ROOT, Proc, child_env, endpoint, hil, needs_sim
 from hil.cli import main as cli_main
 from hil.farm import fuzz as farm_fuzz
 from hil.fuzz import campaign
-from hil.fuzz.drivers import RigsExhausted
+from hil.fuzz.drivers import RigsExhausted, WallDriver
 
 pytestmark = needs_sim
 
@@ -129,3 +129,51 @@ def test_fuzz_farm_from_the_command_line_prints_the_merged_result(farm, local):
     doc = json.loads(out.stdout)
     assert doc["cases"] == CASES and doc["target"].startswith("zenoh://fz-")
     assert doc["faults"] == local.to_json()["faults"]
+
+
+# ------------------------------------------------------------------ wall-clock rigs
+
+WALL_CASES, WALL_BATCH = 16, 8
+
+
+@pytest.fixture(scope="module")
+def wall_farm():
+    """A router and two served pty-sim rigs (the simulator in real time behind a pty: a
+    board's wall-clock link), pw-1 and pw-2."""
+    ep = endpoint()
+    procs = [Proc(hil("farm", "router", "--listen", ep))]
+    try:
+        for name in ("pw-1", "pw-2"):
+            procs.append(Proc(hil("farm", "serve", "--name", name, "--target", "pty-sim",
+                                  "--connect", ep)))
+        deadline = time.monotonic() + 10
+        while len(_free("pw-*", ep)) < 2:
+            assert time.monotonic() < deadline, "the rigs did not appear on the router"
+            time.sleep(0.1)
+        yield ep
+    finally:
+        for p in reversed(procs):
+            p.stop()
+
+
+def test_a_campaign_on_wall_clock_rigs_gives_no_finding_and_the_same_result_on_1_and_2(
+        wall_farm):
+    # ID '1': the rig's board starts as '9' and is given its ID with `I` at open
+    cfg = {"cases": WALL_CASES, "batch": WALL_BATCH, "seed": 5, "minimise": False,
+           "connect": wall_farm}
+    both = campaign.run(campaign.Config(farm="pw-*", **cfg))
+    assert both.failed == 0, campaign.summary_table(both)
+    assert both.cases == WALL_CASES and len(both.counts) >= 4
+    assert "framing" in both.skipped  # judged as a board: no UART model on a wall link
+    one = campaign.run(campaign.Config(farm="pw-1", **cfg))
+    _same(both, one)
+
+
+def test_the_wall_driver_of_the_farm_is_the_serial_drivers(wall_farm):
+    drv = farm_fuzz.FarmDriver("pw-1", connect=wall_farm)
+    assert isinstance(drv.wall, WallDriver) and drv.kind == "serial"
+    try:
+        session = drv.open()
+        assert session.version  # the board's R reply, after its ID was given with I
+    finally:
+        drv.close()

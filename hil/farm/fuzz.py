@@ -10,7 +10,10 @@ shard is put back for another rig; a firmware crash or hang is a finding, as on 
 The driver (`FarmDriver`) is the campaign's SimDriver/SerialDriver over the step interface:
 on a rig in virtual time (a served simulator, served with --timing zero) a segment of cases is
 one step with every input placed to the nanosecond; on a wall-clock rig (pty-sim, a board)
-each case is written in real time, window by window, as the serial driver does.
+the driver is hil/fuzz/drivers.py's WallDriver, the very code of `hil fuzz` on a serial port,
+over the rig's steps (FarmWallLink): the board's ID found or assigned at open, `R` and `e`,
+sends that follow each other in one write, replies drained until the reply timeout, `H`
+after every case, and the model's board Conditions (from the rig's capabilities).
 """
 
 from __future__ import annotations
@@ -18,6 +21,7 @@ from __future__ import annotations
 import fnmatch
 import queue
 import threading
+import time
 from collections.abc import Callable
 from typing import Any
 
@@ -32,6 +36,7 @@ from hil.fuzz.drivers import (
     TargetDied,
     TargetKilled,
     TargetUnavailable,
+    WallDriver,
 )
 from hil.fuzz.model import HEARTBEAT_PERIOD_NS, MS
 from hil.fuzz.oracle import Observation, PinEdge, TxByte
@@ -45,13 +50,13 @@ from hil.targets.base import (
     PinLevel,
     StepInputs,
     StepOutputs,
+    TargetError,
     UartFault,
     WireBytes,
 )
 from protocol import Decoder, PacketEvent
 
 FLAG_NAMES = ((1, "framing"), (2, "parity"), (4, "break"))  # the vmcu's bits (hil/sim/link)
-WALL_LATENCY_NS = 50 * MS  # a wall-clock rig's replies come late (as SerialDriver's)
 
 
 class RigLost(RuntimeError):
@@ -81,14 +86,19 @@ class FarmDriver:
                 f"rig {rig} runs the vmcu in {timing or 'an unknown'} time mode; the fuzz "
                 "model assumes zero-time code (docs/fuzzing.md): serve it with "
                 f"`hil farm serve --name {rig} --target sim --timing zero`")
-        self._base = 0
+        self.wall: WallDriver | None = None
+        self.link = FarmWallLink(self.target)
+        if not self.virtual:
+            self.wall = WallDriver(self.link, node_id,
+                                   reply_timeout_ms=self.target.reply_timeout_ms,
+                                   where=f"rig {rig}", died=self._died)
 
     @property
     def description(self) -> str:
         """The rig, for reports."""
         return self.target.description
 
-    def _died(self, e: FarmError) -> Exception:
+    def _died(self, e: TargetError) -> Exception:
         if isinstance(e, FirmwareDied):
             if e.died == "killed":
                 return TargetKilled(9, str(e))
@@ -105,16 +115,25 @@ class FarmDriver:
 
     def open(self) -> Session:
         """Lock and power the rig; on a rig in virtual time, assign the ID and learn the
-        version (as SimDriver does)."""
+        version (as SimDriver does), on a wall-clock rig bring the board up as SerialDriver
+        does (WallDriver.bring_up)."""
         try:
             self.target.open()
         except RigGone as e:
             raise RigLost(str(e)) from e
         except FarmError as e:
             raise TargetUnavailable(str(e)) from e
-        if not self.virtual:
-            self._base = self.target.now_ns
-            return Session(0, None, 0)
+        if self.wall is not None:
+            self.link.reset()
+            try:
+                board_version = self.wall.bring_up()
+            except TargetError as e:
+                self.close()
+                raise self._died(e) from e
+            except TargetUnavailable:
+                self.close()
+                raise
+            return Session(0, board_version, 0)
         inp = StepInputs()
         inp.pins += [PinLevel(0, 0, pins.CHIP_SELECT, 1), PinLevel(0, 0, pins.TX_ENABLE, 1)]
         warm = 12 * MS
@@ -142,7 +161,7 @@ class FarmDriver:
 
     def run(self, seg: Segment) -> Observation:
         """A segment's inputs in one step (virtual time), or case by case in wall time."""
-        return self._run_virtual(seg) if self.virtual else self._run_wall(seg)
+        return self._run_virtual(seg) if self.wall is None else self.wall.run(seg)
 
     def _run_virtual(self, seg: Segment) -> Observation:
         inp = StepInputs()
@@ -192,38 +211,53 @@ class FarmDriver:
                 _pulse(inp, t)
             t += period
 
-    def _run_wall(self, seg: Segment) -> Observation:
-        """Each send written when its time comes (those due within 1 ms together), as
-        SerialDriver does; one step per write (the rig writes, then lets wall time pass up to
-        the next one), the bytes read time-stamped by the rig as they arrive."""
-        obs = Observation()
-        base = self.target.now_ns - seg.start_ns
-        writes = sorted(((p.case.start_ns + a.t, a.data) for p in seg.cases
-                         for a in p.case.actions if isinstance(a, Send)), key=lambda w: w[0])
-        end = base + seg.end_ns + WALL_LATENCY_NS
-        k = 0
-        inp, out = StepInputs(), StepOutputs()
-        while True:
-            now = self.target.now_ns
-            inp.clear()
-            while k < len(writes) and writes[k][0] + base < now + MS:  # due within 1 ms
-                inp.wire.append(WireBytes(now, writes[k][1]))
-                k += 1
-            if now >= end and k == len(writes):
-                break
-            until = min(writes[k][0] + base, end) if k < len(writes) else end
-            out.clear()
-            self._step(max(until, now), inp, out)
-            obs.tx.extend(TxByte(c.t_ns - base, b) for c in out.tx for b in c.data)
-        obs.tx = [TxByte(min(t, seg.end_ns - 1), b) for t, b in obs.tx]
-        return obs
-
     def close(self) -> None:
         """Power off and release the rig (a rig already gone too)."""
         try:
             self.target.close()
         except Exception:  # noqa: BLE001 - a dying rig must not stop the campaign
             pass
+
+
+class FarmWallLink:
+    """A wall-clock rig as WallDriver's byte link: a write is one step carrying the bytes,
+    a read one step to now; what a step brings back is kept for the next read. The rig's
+    clock is its last reply's `now_ns` plus the time passed here since that reply (never
+    ahead of the rig's own, so a step to it does not wait)."""
+
+    def __init__(self, target: ZenohTarget) -> None:
+        self.target = target
+        self._rx: list[tuple[int, bytes]] = []
+        self.reset()
+
+    def reset(self) -> None:
+        """The rig was just opened: its clock is its open reply's, nothing is read yet."""
+        self._rx.clear()
+        self._mark = (self.target.now_ns, time.monotonic_ns())
+
+    @property
+    def now_ns(self) -> int:
+        """The rig's wall clock, estimated between steps."""
+        rig, local = self._mark
+        return rig + time.monotonic_ns() - local
+
+    def _step(self, inp: StepInputs) -> None:
+        out = StepOutputs()
+        self.target.step(self.now_ns, inp, out)
+        self._mark = (self.target.now_ns, time.monotonic_ns())
+        self._rx.extend((c.t_ns, c.data) for c in out.tx)
+
+    def write(self, data: bytes) -> None:
+        """The bytes on the rig's wire now (what came back meanwhile is kept)."""
+        inp = StepInputs()
+        inp.wire.append(WireBytes(self.now_ns, data))
+        self._step(inp)
+
+    def received(self) -> list[tuple[int, bytes]]:
+        """The chunks the rig read since the last call, time-stamped by the rig."""
+        self._step(StepInputs())
+        out, self._rx = self._rx, []
+        return out
 
 
 def _pulse(inp: StepInputs, t: int) -> None:

@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import signal
 import time
+from collections.abc import Callable
 from dataclasses import dataclass
 from typing import TYPE_CHECKING, Protocol
 
@@ -248,18 +249,31 @@ class SimDriver:
         self.node = None
 
 
-class SerialDriver:
-    """A real motor controller behind a pyserial URL (hil/targets/serial_board.py): bytes
-    only, in wall time. Faults that need the UART model, interrupt hold-offs, the heartbeat
-    or the current sense are skipped (with the reason); LED and H-bridge checks need pins and
-    are not made; the status is read over the protocol like everything else.
+class WallLink(Protocol):
+    """A byte link to a board in wall time: what WallDriver drives (a SerialBoardTarget, or a
+    wall-clock rig of the farm through hil/farm/fuzz.py's FarmWallLink)."""
+
+    @property
+    def now_ns(self) -> int: ...
+
+    def write(self, data: bytes) -> None: ...
+
+    def received(self) -> list[tuple[int, bytes]]: ...
+
+
+class WallDriver:
+    """How a campaign drives a board in wall time over a byte link (`WallLink`): bytes only.
+    Faults that need the UART model, interrupt hold-offs, the heartbeat or the current sense
+    are skipped (with the reason); LED and H-bridge checks need pins and are not made; the
+    status is read over the protocol like everything else. One implementation for a board on
+    a serial port (SerialDriver) and a wall-clock rig of the farm (hil/farm/fuzz.py).
 
     What a wall-clock link changes, and how the driver and the model (Conditions) meet it
     (docs/fuzzing.md "A real board"):
 
     * the board's chip select is tied high (the harness cannot lower it), so `I` is honoured:
-      `open()` finds the board under its ID or gives it the ID from the start-up ID, and the
-      model never lets a case give it another;
+      `bring_up()` finds the board under its ID or gives it the ID from the start-up ID, and
+      the model never lets a case give it another;
     * sends that follow each other on the wire go in one `write()` (the model has them back to
       back; separate writes would let the host's scheduling put gaps inside a packet), and
       every write waits at least its planned pause after the previous one: a pause can only
@@ -269,83 +283,67 @@ class SerialDriver:
       one was due (`reply_timeout_ms` of the target), so they do not leak into the next case;
     * the board has a motor: `H` after every case stops what a fuzzed `W` started before the
       overload guard (-30 after 500 ms over the limit) can trip.
+
+    Errors of the link (TargetError) become what `died(error)` makes of them: by default a
+    TargetDied crash (a port that fails mid-case), the farm's driver maps them its own way.
     """
 
     kind = "serial"
     STARTUP_ID = ord(str(_C_STARTUP))
     BRING_UP_TRIES = 3
 
-    def __init__(self, url: str, node_id: int = ord("1"), baud: int = BAUD) -> None:
-        from hil.targets.serial_board import SerialBoardTarget
-
-        self.url = url
+    def __init__(self, link: WallLink, node_id: int, *, reply_timeout_ms: int,
+                 baud: int = BAUD, where: str = "the board",
+                 died: Callable[[TargetError], Exception] | None = None) -> None:
+        self.link = link
         self.node_id = node_id
         self.baud = baud
-        self.target = SerialBoardTarget(url, baud=baud)
-        self.capabilities = self.target.capabilities
-        self.firmware = url
+        self.where = where
+        self._died = died or (lambda e: TargetDied("crash", str(e)))
         # how late a reply may be and still count: the supervisor's reply timeout for a board
         # (USB adapter and host scheduling on top of line time)
-        self.latency_ns = self.target.reply_timeout_ms * MS
+        self.latency_ns = reply_timeout_ms * MS
         self.byte_ns = LineTiming(int(_C_FCY), baud).byte_ns
         # `H` after every case: a fuzzed speed runs for one case and its reply timeout at most
         # (under 100 ms), never the overload guard's 500 ms, so no -30 can latch on a board
         # with a motor; H has no reply and latches nothing
         self._halt = PacketFactory.raw(node_id, ord("H"), b"")
 
-    @property
-    def description(self) -> str:
-        """The port, for reports."""
-        return self.target.description
-
-    def open(self) -> Session:
-        """Open the port, find the board under its ID (or give it the ID from the start-up
-        ID), learn its version with `R`, clear its status with `e`; time starts then."""
-        try:
-            self.target.open()
-        except TargetError as e:
-            raise TargetUnavailable(f"{self.url}: {e}") from e
-        try:
-            version = self._bring_up()
-        except TargetError as e:
-            self.target.close()
-            raise TargetDied("crash", str(e)) from e
-        except TargetUnavailable:
-            self.target.close()
-            raise
-        return Session(0, version, 0)
-
-    def _bring_up(self) -> bytes:
+    def bring_up(self) -> bytes:
+        """Find the board under its ID (or give it the ID from the start-up ID), learn its
+        version with `R`, clear its status with `e`; its version. TargetUnavailable when no
+        board answers."""
         fac = PacketFactory()
         me, startup = self.node_id, self.STARTUP_ID
         version = self._ask(fac.raw(me, ord("R"), b""), me, ord("R"))
         if version is None and me != startup:
             if self._ask(fac.raw(startup, ord("R"), b""), startup, ord("R")) is not None:
-                self.target.write(fac.raw(startup, ord("I"), bytes((me,))))
+                self.link.write(fac.raw(startup, ord("I"), bytes((me,))))
                 version = self._ask(fac.raw(me, ord("R"), b""), me, ord("R"))
         if version is None:
             raise TargetUnavailable(
-                f"{self.url}: no board answers `R` as {chr(me)!r} (nor as the start-up ID "
+                f"{self.where}: no board answers `R` as {chr(me)!r} (nor as the start-up ID "
                 f"{chr(startup)!r}, to be given {chr(me)!r} with `I`) within "
                 f"{self.latency_ns // MS} ms, {self.BRING_UP_TRIES} tries each: is it powered, "
                 f"on this port at {self.baud} baud, with its chip select (CN5) and TX enable "
                 f"(INT1) tied high? Or give its ID with --id (docs/fuzzing.md \"A real board\")")
-        self.target.write(self._halt)  # a wheel an earlier campaign left turning stops
+        self.link.write(self._halt)  # a wheel an earlier campaign left turning stops
         if self._ask(fac.status_read(me), me, ord("e")) is None:
-            raise TargetUnavailable(f"{self.url}: the board answered `R` as {chr(me)!r} but "
+            raise TargetUnavailable(f"{self.where}: the board answered `R` as {chr(me)!r} but "
                                     f"not `e` (docs/fuzzing.md \"A real board\")")
         return version
 
     def _ask(self, request: bytes, node_id: int, cmd: int) -> bytes | None:
         """Write a request and wait up to the reply timeout for its reply (a few tries: a
         board just opened may miss the first); its data, or None."""
+        link = self.link
         for _ in range(self.BRING_UP_TRIES):
-            self.target.received()  # what came before is no reply to this
-            self.target.write(request)
+            link.received()  # what came before is no reply to this
+            link.write(request)
             dec = Decoder()
-            end = self.target.now_ns + self.latency_ns
-            while self.target.now_ns < end:
-                for _t, chunk in self.target.received():
+            end = link.now_ns + self.latency_ns
+            while link.now_ns < end:
+                for _t, chunk in link.received():
                     for ev in dec.feed(chunk):
                         if isinstance(ev, PacketEvent) and ev.id == node_id and ev.cmd == cmd:
                             return ev.data
@@ -373,31 +371,68 @@ class SerialDriver:
         timeout. Times in the observation are the segment's own, so the oracle can attribute
         replies to cases."""
         obs = Observation()
-        base = self.target.now_ns - seg.start_ns
-        late = 0  # how far the writes run behind the plan: it only grows
+        link = self.link
         try:
+            base = link.now_ns - seg.start_ns
+            late = 0  # how far the writes run behind the plan: it only grows
             for t, data in self._writes(seg):
                 due = base + t + late
-                while (now := self.target.now_ns) < due:
+                while (now := link.now_ns) < due:
                     self._read(obs, base)
                     time.sleep(min(0.0005, (due - now) / 1e9))
-                late = max(late, self.target.now_ns - base - t)
-                self.target.write(data)
+                late = max(late, link.now_ns - base - t)
+                link.write(data)
             end = base + seg.end_ns + late + self.latency_ns
-            while self.target.now_ns < end:
+            while link.now_ns < end:
                 self._read(obs, base)
                 time.sleep(0.0005)
-            self.target.write(self._halt)
+            link.write(self._halt)
+            self._read(obs, base)
         except TargetError as e:
-            raise TargetDied("crash", str(e)) from e
-        self._read(obs, base)
+            raise self._died(e) from e
         # a board answers late: everything read belongs to this segment's (single) case
         obs.tx = [TxByte(min(max(t, seg.start_ns), seg.end_ns - 1), b) for t, b in obs.tx]
         return obs
 
     def _read(self, obs: Observation, base: int) -> None:
-        for t, chunk in self.target.received():
+        for t, chunk in self.link.received():
             obs.tx.extend(TxByte(t - base, b) for b in chunk)
+
+
+class SerialDriver(WallDriver):
+    """A real motor controller behind a pyserial URL (hil/targets/serial_board.py), driven
+    in wall time as WallDriver says."""
+
+    def __init__(self, url: str, node_id: int = ord("1"), baud: int = BAUD) -> None:
+        from hil.targets.serial_board import SerialBoardTarget
+
+        self.url = url
+        self.target = SerialBoardTarget(url, baud=baud)
+        super().__init__(self.target, node_id, reply_timeout_ms=self.target.reply_timeout_ms,
+                         baud=baud, where=url)
+        self.capabilities = self.target.capabilities
+        self.firmware = url
+
+    @property
+    def description(self) -> str:
+        """The port, for reports."""
+        return self.target.description
+
+    def open(self) -> Session:
+        """Open the port and bring the board up (WallDriver.bring_up); time starts then."""
+        try:
+            self.target.open()
+        except TargetError as e:
+            raise TargetUnavailable(f"{self.url}: {e}") from e
+        try:
+            version = self.bring_up()
+        except TargetError as e:
+            self.target.close()
+            raise TargetDied("crash", str(e)) from e
+        except TargetUnavailable:
+            self.target.close()
+            raise
+        return Session(0, version, 0)
 
     def close(self) -> None:
         """Close the port."""
