@@ -67,6 +67,13 @@ def add_parser(subparsers: argparse._SubParsersAction) -> None:
     run.add_argument("--target", default="sim",
                      help="the target of every slot: sim (default) or a serial URL/device "
                           "(one board per port; use a station file for several ports)")
+    run.add_argument("--farm", nargs="?", const="*", default=None, metavar="PATTERN",
+                     help="one slot per free rig of the farm whose name matches PATTERN "
+                          "(default *), each locked by its slot for the run (docs/farm.md "
+                          "\"Bring-up over the farm\"); instead of --target/--station-file")
+    run.add_argument("--connect", default=None, metavar="EP",
+                     help="--farm: the farm's endpoint(s), comma-separated (default "
+                          "HIL_ZENOH_CONNECT, else tcp/127.0.0.1:7447)")
     run.add_argument("--fault", action="append", default=[], metavar="SLOT:NAME",
                      help="sim: make slot SLOT's board faulty; NAME is one of "
                           + ", ".join(FAULTS))
@@ -153,6 +160,12 @@ def plan(args: argparse.Namespace, stdin: TextIO) -> Station:
         slot_specs = list(sf.slot)
         station_name = station_name or sf.station
         batch = batch if batch is not None else sf.batch
+    farm = getattr(args, "farm", None)
+    if farm is not None:
+        slot_specs = _farm_slots(farm, getattr(args, "connect", None), args)
+    elif getattr(args, "connect", None):
+        raise InputError("--connect: it is the farm's endpoint, for --farm; a zenoh:// "
+                         "--target takes ?connect=EP in its URL")
     count = args.slots or (len(slot_specs) if slot_specs else len(args.serial) or 1)
     if count > MAX_SLOTS:
         raise InputError(f"--slots {count}: at most {MAX_SLOTS}")
@@ -214,6 +227,28 @@ def plan(args: argparse.Namespace, stdin: TextIO) -> Station:
                    out_dir=out, db_url=args.db, limits=limits,
                    phase_timeout_s=args.phase_timeout, console=sys.stdout,
                    workers=args.workers)
+
+
+def _farm_slots(pattern: str, connect: str | None,
+                args: argparse.Namespace) -> list[schemas.StationSlot]:
+    """One slot per free rig of the farm matching `pattern` (--slots N: the first N), each
+    a `zenoh://RIG` target; InputError when there are none, or fewer than --slots."""
+    from hil.farm.fuzz import free_rigs
+
+    if args.station_file is not None or args.target != "sim":
+        raise InputError("--farm: the slots are the farm's free rigs; drop --target and "
+                         "--station-file (or drop --farm)")
+    try:
+        rigs = [r["name"] for r in free_rigs(pattern, connect)]
+    except Exception as e:  # noqa: BLE001 - the farm unreachable, nothing matching: bad input
+        raise InputError(str(e)) from None
+    if args.slots is not None:
+        if args.slots > len(rigs):
+            raise InputError(f"--slots {args.slots}: only {len(rigs)} free rig(s) match "
+                             f"--farm {pattern} ({', '.join(rigs)})")
+        rigs = rigs[:args.slots]
+    query = f"?connect={connect}" if connect else ""
+    return [schemas.StationSlot(target=f"zenoh://{name}{query}") for name in rigs]
 
 
 def _check_db_url(url: str) -> None:

@@ -271,7 +271,9 @@ class InstrumentsPlug(BasePlug):
     @classmethod
     def for_slot(cls, context: SlotContext) -> type[InstrumentsPlug]:
         """The plug class of one slot (SimInstruments on the simulator)."""
-        base = SimInstruments if context.config.target == "sim" else cls
+        target = context.config.target
+        base = (SimInstruments if target == "sim" else
+                FarmInstruments if target.startswith("zenoh://") else cls)
         return type(f"{base.__name__}{context.config.slot}", (base,), {"context": context})
 
     @contextmanager
@@ -390,6 +392,24 @@ class SimInstruments(InstrumentsPlug):
             return []
         return [(t / NS_PER_MS, level) for t, node, pin, level in self.rig.pin_log
                 if node == 0 and pin == name and t / NS_PER_MS > since_ms]
+
+
+class FarmInstruments(SimInstruments):
+    """The instruments of a slot on a simulated rig of the farm (`zenoh://RIG`): the rig's
+    plant runs in this process (hil/targets/rig.py: the client's rig has the plant, the bus
+    and the heartbeat), so the supply, the motor current, the reference encoder and the load
+    are read and set here as on the local simulator; the LEDs are the rig's pin telemetry of
+    every step, and before the first change the LED latch is read with the rig's `read_sfr`
+    control query (docs/farm.md "Bring-up over the farm"). A rig that serves a real board
+    has no simulated bench: its instruments are its station's, not the farm's."""
+
+    @property
+    def rig(self) -> Rig:
+        rig = super().rig
+        if not rig.target.has(PLANT):
+            raise self._missing("simulated bench (the rig serves a board: its instruments "
+                                "are its station's, not the farm's)")
+        return rig
 
 
 def scan_serials(stream: TextIO, slots: int, prompt: TextIO | None = None) -> list[str]:

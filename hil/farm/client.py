@@ -339,6 +339,10 @@ class ZenohTarget(Target):
     def _read_var(self, mc: int, name: str) -> int:
         return int(self.control("read_var", mc=mc, name=name)["value"])
 
+    def read_sfr(self, mc: int, name: str) -> int:
+        """A register of one controller of a simulated rig (control query `read_sfr`)."""
+        return int(self.control("read_sfr", mc=mc, name=name)["value"])
+
     def write(self, data: bytes) -> None:
         """UART bytes on the rig's wire now (a simulated rig: at the start of the next step)."""
         self.control("write", data=bytes(data))

@@ -15,7 +15,7 @@ import re
 
 ROOT = "dsnavcon/farm"
 STREAMS = ("uart", "pins", "pwm", "notes")
-CONTROL_OPS = ("open", "close", "power", "read_var", "write", "fault", "run")
+CONTROL_OPS = ("open", "close", "power", "read_var", "read_sfr", "write", "fault", "run")
 _NAME = re.compile(r"^[A-Za-z0-9][A-Za-z0-9_.-]{0,63}$")
 
 

@@ -309,6 +309,12 @@ class ServedRig:
             return {"now_ns": t.now_ns if t.is_open else 0}
         if op == "read_var":
             return {"value": t.read_var(int(req["mc"]), str(req["name"]))}
+        if op == "read_sfr":
+            read_sfr = getattr(t, "read_sfr", None)
+            if not callable(read_sfr) or not t.is_open:
+                raise FarmRefused(f"rig {self.name}: read_sfr needs an open simulated rig "
+                                  f"({t.description} has no registers to read)")
+            return {"value": int(read_sfr(int(req["mc"]), str(req["name"])))}
         if op == "write":
             data = req.get("data")
             if not isinstance(data, bytes):

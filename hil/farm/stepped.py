@@ -204,6 +204,16 @@ class SteppedSim(Target):
         except SimCrashed as e:
             raise TargetError(str(e)) from e
 
+    def read_sfr(self, mc: int, name: str) -> int:
+        """A register (or REG.FIELD) of one controller, read without side effects (the
+        bring-up's light sensor reads the LED latch LATE at power-on: docs/farm.md)."""
+        assert self.session is not None
+        _check_mc(mc, self.mc_count, "read_sfr")
+        try:
+            return self.session.nodes[mc].read_sfr(name)
+        except SimCrashed as e:
+            raise TargetError(str(e)) from e
+
 
 def _check_mc(mc: int, n: int, what: str) -> None:
     if not 0 <= mc < n:
