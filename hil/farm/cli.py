@@ -5,7 +5,7 @@
     hil farm ls [--json]                               rigs, state, holder, since when
     hil farm lock [--wait S] bench-1 [-- CMD ...]      hold the lock (while CMD runs)
     hil farm unlock bench-1 [--force]                  give back (or break) a lock
-    hil farm watch bench-1 [--streams uart,pins] [--seconds S] [--json]
+    hil farm watch bench-1 [--streams uart,pins] [--seconds S] [--json] [-o run.mcap]
 
 Clients connect to --connect (default: HIL_ZENOH_CONNECT, else tcp/127.0.0.1:7447), with
 HIL_ZENOH_USER / HIL_ZENOH_PASSWORD when the farm asks for them. Exit status: 0 done, 1 the
@@ -100,6 +100,10 @@ def add_parser(subparsers: Any) -> argparse.ArgumentParser:
     w.add_argument("--seconds", type=float, default=0.0,
                    help="stop after this many seconds (default 0: until Ctrl-C)")
     w.add_argument("--json", action="store_true", help="one JSON line per message")
+    w.add_argument("-o", "--out", type=Path, default=None, metavar="RUN.mcap",
+                   help="record the telemetry into an MCAP file (the layout of `hil capture`; "
+                   "`hil decode`/`hil stats` read it; lost/reordered counts in its metadata "
+                   "dsnavcon.farm) instead of printing it")
     _client_options(w)
     w.set_defaults(func=_watch)
     return p
@@ -319,6 +323,8 @@ def _watch(args: argparse.Namespace) -> int:
     from hil.farm.client import Watch
 
     streams = [s for s in args.streams.split(",") if s]
+    if args.out is not None:
+        return _record(args, streams)
     try:
         keys.check_rig_name(args.rig)
         session = _client(args)
@@ -343,6 +349,45 @@ def _watch(args: argparse.Namespace) -> int:
                for s, st in watch.stats.items()}
     print(json.dumps({"watched": args.rig, "streams": summary}), file=sys.stderr)
     return 1 if watch.lost else stop.status
+
+
+def _record(args: argparse.Namespace, streams: list[str]) -> int:
+    """`watch -o FILE`: the telemetry into an MCAP recording until --seconds or a signal."""
+    from hil.farm.capture import FarmCapture
+    from hil.farm.client import FarmError
+
+    out: Path = args.out
+    if out.is_dir() or not out.parent.is_dir():
+        _err(f"watch: -o {out}: give a file in an existing folder")
+        return 2
+    try:
+        keys.check_rig_name(args.rig)
+        bad = [s for s in streams if s not in keys.STREAMS]
+        if bad:
+            raise ValueError(f"stream(s) {', '.join(bad)}: the streams are "
+                             f"{', '.join(keys.STREAMS)}")
+        session = _client(args)
+        stop = _Stop()
+        cap = FarmCapture(session, args.rig, out, streams=tuple(streams))
+    except (ValueError, FarmConfigError) as e:
+        _err(f"watch: {e}")
+        return 2
+    except FarmError as e:
+        _err(f"watch: {e}")
+        return 1
+    except OSError as e:
+        _err(f"watch: -o {out}: {e.strerror or e}")
+        return 2
+    print(json.dumps({"recording": str(out), "rig": args.rig, "streams": streams}), flush=True)
+    stop.event.wait(args.seconds or None)
+    counts = cap.close()
+    lost = sum(c["lost"] for c in counts.values())
+    print(json.dumps({"watched": args.rig, "recorded": str(out), "messages": cap.messages,
+                      "streams": counts}), file=sys.stderr)
+    if lost:
+        _err(f"watch: {lost} telemetry message(s) lost; the recording says so in its "
+             "metadata (dsnavcon.farm)")
+    return 1 if lost else stop.status
 
 
 def _jsonable(o: object) -> object:
