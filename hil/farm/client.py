@@ -261,7 +261,10 @@ class ZenohTarget(Target):
         self.lock: Lock | None = None
         self.token: str | None = None
         self._now = 0
-        self._step_q = self.session.declare_querier(keys.step(rig), timeout=timeout_s)
+        # no consolidation: a step has one answerer, and its reply is taken as it comes
+        # (Latest consolidation would hold it back until the query is finalised)
+        self._step_q = self.session.declare_querier(
+            keys.step(rig), timeout=timeout_s, consolidation=zenoh.ConsolidationMode.NONE)
 
     @property
     def description(self) -> str:
@@ -301,8 +304,7 @@ class ZenohTarget(Target):
 
     def _step(self, until_ns: int, inputs: StepInputs, outputs: StepOutputs) -> None:
         payload = wire.encode_step(self.token or "", until_ns, inputs)
-        replies = list(self._step_q.get(payload=payload))
-        for r in replies:
+        for r in self._step_q.get(payload=payload):  # the first reply; not the final
             if r.ok is not None:
                 if self.mc_count == self._served_mcs:
                     self._now = wire.decode_step_reply(r.ok.payload.to_bytes(), outputs)

@@ -208,27 +208,33 @@ class ServedRig:
     # ------------------------------------------------------------------ stepping
 
     def _on_step(self, query: zenoh.Query) -> None:
-        payload = query.payload
-        try:
-            token, until_ns, inputs = wire.decode_step(payload.to_bytes() if payload else b"")
-            with self.mutex:
-                self._expire()
-                self._check_token(token)
-                try:
-                    reply, out = self._step(until_ns, inputs)
-                finally:
-                    self._touch()
-        except SimDied as e:  # the firmware died: the client's campaign records it
-            query.reply_err(wire.encode({"message": str(e), "died": e.died, "t_ns": e.t_ns}))
-            return
-        except (FarmRefused, wire.WireError, TargetError, CapabilityMissing, ValueError) as e:
-            query.reply_err(str(e).encode())
-            return
-        except Exception as e:  # noqa: BLE001 - the client gets the error, the server goes on
-            self.log(f"{type(e).__name__}: {e}")
-            query.reply_err(f"rig {self.name}: {type(e).__name__}: {e}".encode())
-            return
-        query.reply(query.key_expr, reply)
+        # The query is finalised (`with query`) as soon as it is answered, and the telemetry
+        # published after that: the client's reply does not wait for the publications.
+        with query:
+            payload = query.payload
+            try:
+                token, until_ns, inputs = wire.decode_step(payload.to_bytes() if payload
+                                                           else b"")
+                with self.mutex:
+                    self._expire()
+                    self._check_token(token)
+                    try:
+                        reply, out = self._step(until_ns, inputs)
+                    finally:
+                        self._touch()
+            except SimDied as e:  # the firmware died: the client's campaign records it
+                query.reply_err(wire.encode({"message": str(e), "died": e.died,
+                                             "t_ns": e.t_ns}))
+                return
+            except (FarmRefused, wire.WireError, TargetError, CapabilityMissing,
+                    ValueError) as e:
+                query.reply_err(str(e).encode())
+                return
+            except Exception as e:  # noqa: BLE001 - the client gets the error, the server goes on
+                self.log(f"{type(e).__name__}: {e}")
+                query.reply_err(f"rig {self.name}: {type(e).__name__}: {e}".encode())
+                return
+            query.reply(query.key_expr, reply)
         self._publish(inputs, out)
 
     def _step(self, until_ns: int, inputs: StepInputs) -> tuple[bytes, StepOutputs]:
