@@ -174,6 +174,7 @@ def fuzz_scaling(rigs: int, cases_per_rig: int, batch: int) -> dict[str, Any]:
                                   node_id=ord("9"), farm=pattern, connect=ep)
             res = campaign.run(cfg)
             out[label] = {"rigs": n, "cases": res.cases, "failed": res.failed,
+                          "findings": sorted(f.signature for f in res.findings),
                           "wall_s": round(res.wall_s, 2),
                           "cases_per_s": round(res.cases / res.wall_s, 2)}
         out["speed_up"] = round(out["all"]["cases_per_s"] / out["one"]["cases_per_s"], 2)
@@ -226,7 +227,7 @@ def main() -> int:
         print(f"fuzz over the farm, wall-paced pty-sim rigs: 1 rig {f['one']['cases_per_s']} "
               f"cases/s, {f['all']['rigs']} rigs {f['all']['cases_per_s']} cases/s: "
               f"{f['speed_up']}x (target >= 3.5x on 4); findings {f['one']['failed']} / "
-              f"{f['all']['failed']}")
+              f"{f['all']['failed']} {f['one']['findings'] + f['all']['findings']}")
     return 0
 
 
