@@ -10,14 +10,19 @@ import signal
 import subprocess
 import time
 from types import SimpleNamespace
+from typing import Any
 
 import pytest
 from farm_support import ROOT, Proc, child_env, endpoint, hil, needs_sim
 
 from hil.cli import main as cli_main
 from hil.farm import fuzz as farm_fuzz
+from hil.farm.client import FarmError, Watch, ZenohTarget, shared_session
 from hil.fuzz import campaign
 from hil.fuzz.drivers import RigsExhausted, WallDriver
+from hil.fuzz.packets import PacketFactory
+from hil.targets.base import StepInputs, StepOutputs
+from protocol.directions import REQUEST
 
 pytestmark = needs_sim
 
@@ -177,3 +182,66 @@ def test_the_wall_driver_of_the_farm_is_the_serial_drivers(wall_farm):
         assert session.version  # the board's R reply, after its ID was given with I
     finally:
         drv.close()
+
+
+# a client that is slow before every query (a busy machine, a far network): 0.2 s, against the
+# firmware's 4-5 ms receive timeout; the pauses of a schedule are the serving process's
+CLIENT_DELAY_S, GAP_NS, MS_NS = 0.2, 5_000_000, 1_000_000
+
+
+def test_a_schedule_is_timed_by_the_serving_process_not_by_the_slow_client(wall_farm,
+                                                                          monkeypatch):
+    drv = farm_fuzz.FarmDriver("pw-2", connect=wall_farm)
+    on_wire: list[tuple[int, bytes]] = []
+    watch = Watch(drv.target.session, "pw-2", streams=("uart",),
+                  on_message=lambda _s, _q, _t, items: on_wire.extend(
+                      (int(i[0]), bytes(i[3])) for i in items if i[1] == REQUEST))
+    try:
+        drv.open()
+        target = drv.target
+        control, step = target.control, target._step
+
+        def slow_control(*a: Any, **kw: Any) -> Any:
+            time.sleep(CLIENT_DELAY_S)
+            return control(*a, **kw)
+
+        def slow_step(*a: Any, **kw: Any) -> None:
+            time.sleep(CLIENT_DELAY_S)
+            return step(*a, **kw)
+
+        monkeypatch.setattr(target, "control", slow_control)
+        monkeypatch.setattr(target, "_step", slow_step)
+        on_wire.clear()
+        fac = PacketFactory()
+        plans = [[(k * GAP_NS, fac.raw(ord("8"), ord("R"), bytes((n, k)))) for k in range(3)]
+                 for n in range(2)]  # for an ID nobody has: nothing answers
+        sent = [drv.link.write_schedule(p) for p in plans]
+        deadline = time.monotonic() + 5
+        while len(on_wire) < 6 and time.monotonic() < deadline:
+            time.sleep(0.01)
+        assert [d for _t, d in on_wire] == [d for p in plans for _o, d in p]
+        times = [t for t, _d in on_wire]
+        assert times == [t for s in sent for t in s]  # the telemetry is the writes' times
+        for i in (0, 3):  # inside a schedule: the planned pauses, never shorter
+            for k in (1, 2):
+                gap = times[i + k] - times[i + k - 1]
+                assert GAP_NS <= gap < GAP_NS + 100 * MS_NS, (i, k, gap)
+        # between the two queries the client's delay shows: it was there, and is not inside
+        assert times[3] - times[2] >= CLIENT_DELAY_S * 1e9
+    finally:
+        watch.close()
+        drv.close()
+
+
+def test_a_rig_refuses_a_bad_schedule_and_a_simulated_rig_any(farm, wall_farm):
+    with pytest.raises(ValueError, match="comes before the previous"):
+        ZenohTarget("pw-1", session=shared_session([wall_farm])).write_schedule(
+            [(5, b"a"), (1, b"b")])
+    sim = ZenohTarget("fz-2", session=shared_session([farm.ep]))
+    sim.open()
+    try:
+        with pytest.raises(FarmError, match="for wall-clock rigs"):
+            sim.write_schedule([(0, b"a")])
+        sim.step(sim.now_ns + MS_NS, StepInputs(), StepOutputs())  # the rig is still fine
+    finally:
+        sim.close()

@@ -8,6 +8,7 @@ from __future__ import annotations
 import json
 import subprocess
 import sys
+import time
 from collections.abc import Iterator
 from pathlib import Path
 
@@ -23,6 +24,7 @@ from hil.fuzz.model import LINK_JITTER_NS, Conditions, FirmwareModel, Unfollowab
 from hil.fuzz.packets import PacketFactory
 from hil.fuzz.schedule import Planned, Segment
 from hil.targets.base import PINS, SERIAL, VIRTUAL_TIME
+from hil.targets.serial_board import SerialBoardTarget, check_schedule
 
 ID = ord("1")
 FAC = PacketFactory()
@@ -71,6 +73,49 @@ def test_sends_back_to_back_on_the_wire_go_in_one_write():
     case.start_ns = 1000
     writes = drv._writes(Segment(1000, 10**9, [Planned(case, None)]))  # type: ignore[arg-type]
     assert writes == [(1000, a), (1000 + int(20 * byte), a + FAC.status_read(ID))]
+
+
+def test_a_write_schedule_on_a_port_keeps_its_pauses_and_its_order(monkeypatch):
+    port = SerialBoardTarget("loop://")
+    port.open()
+    try:
+        write = port.write
+        slow = [0.03]  # the first write runs 30 ms late: the pauses after it stay whole
+
+        def late_write(data: bytes) -> None:
+            if slow:
+                time.sleep(slow.pop())
+            write(data)
+
+        monkeypatch.setattr(port, "write", late_write)
+        plan = [(0, b"ab"), (2_000_000, b"cd"), (2_000_000, b"e"), (9_000_000, b"fg")]
+        sent = port.write_schedule(plan)
+        gaps = [b - a for a, b in zip(sent, sent[1:], strict=False)]
+        planned = [b[0] - a[0] for a, b in zip(plan, plan[1:], strict=False)]
+        assert gaps[0] >= 30_000_000  # the late write
+        assert all(g >= p for g, p in zip(gaps[1:], planned[1:], strict=True)), (gaps, planned)
+        got = b""
+        for _ in range(200):
+            got += b"".join(d for _t, d in port.received())
+            if len(got) >= 7:
+                break
+            time.sleep(0.005)
+        assert got == b"abcdefg"
+    finally:
+        port.close()
+
+
+@pytest.mark.parametrize(("plan", "why"), [
+    ([(5, b"a"), (1, b"b")], "comes before the previous"),
+    ([(-1, b"a")], "comes before"),
+    ([(0, "text")], "is not bytes"),
+    ([(0.5, b"a")], "no integer"),
+    ([(0, b"a", 1)], "no \\(offset_ns, bytes\\) pair"),
+    ([(20_000_000_000, b"a")], "past 10 s"),
+])
+def test_a_bad_write_schedule_is_refused_saying_what_is_wrong(plan, why):
+    with pytest.raises(ValueError, match=why):
+        check_schedule(plan)
 
 
 # ---------------------------------------------------------------------- over the pty

@@ -27,6 +27,7 @@ import zenoh
 from hil.farm import keys, wire
 from hil.farm.config import Security, connect_endpoints, open_session
 from hil.targets.base import StepInputs, StepOutputs, Target, TargetError
+from hil.targets.serial_board import check_schedule
 
 TOKEN_ENV = "HIL_FARM_TOKEN"  # "rig=token[,rig=token...]": locks held by a parent process
 OWNER_ENV = "HIL_FARM_OWNER"
@@ -348,6 +349,23 @@ class ZenohTarget(Target):
     def write(self, data: bytes) -> None:
         """UART bytes on the rig's wire now (a simulated rig: at the start of the next step)."""
         self.control("write", data=bytes(data))
+
+    def write_schedule(self, schedule: Sequence[tuple[int, bytes]]) -> list[int]:
+        """Timed writes on a wall-clock rig in one control query (`schedule`): the serving
+        process writes each `(offset_ns, data)` at its offset from the query's arrival, next
+        to the port; the rig-clock times they went out (the rig's clock is updated too)."""
+        check_schedule(schedule)
+        rep = self.control("schedule", schedule=[[int(o), bytes(d)] for o, d in schedule])
+        try:
+            sent = [int(t) for t in rep["sent_ns"]]
+            self._now = int(rep["now_ns"])
+        except (KeyError, TypeError, ValueError) as e:
+            raise FarmError(f"{self.description}: a schedule reply without its times ({e}): "
+                            "is the serving process older than this client?") from e
+        if len(sent) != len(schedule):
+            raise FarmError(f"{self.description}: {len(sent)} write times for "
+                            f"{len(schedule)} writes in the schedule's reply")
+        return sent
 
 
 def target_factory(arg: str, **opts: Any) -> Target:

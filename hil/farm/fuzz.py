@@ -12,7 +12,8 @@ on a rig in virtual time (a served simulator, served with --timing zero) a segme
 one step with every input placed to the nanosecond; on a wall-clock rig (pty-sim, a board)
 the driver is hil/fuzz/drivers.py's WallDriver, the very code of `hil fuzz` on a serial port,
 over the rig's steps (FarmWallLink): the board's ID found or assigned at open, `R` and `e`,
-sends that follow each other in one write, replies drained until the reply timeout, `H`
+sends that follow each other in one write, a case's writes in one schedule the serving
+process times next to the port (ctl/schedule), replies drained until the reply timeout, `H`
 after every case, and the model's board Conditions (from the rig's capabilities).
 """
 
@@ -22,7 +23,7 @@ import fnmatch
 import queue
 import threading
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from typing import Any
 
 from hil import pins
@@ -221,7 +222,8 @@ class FarmDriver:
 
 class FarmWallLink:
     """A wall-clock rig as WallDriver's byte link: a write is one step carrying the bytes,
-    a read one step to now; what a step brings back is kept for the next read. The rig's
+    a case's timed writes one `schedule` control query the serving process executes, a read
+    one step to now; what a step brings back is kept for the next read. The rig's
     clock is its last reply's `now_ns` plus the time passed here since that reply (never
     ahead of the rig's own, so a step to it does not wait)."""
 
@@ -252,6 +254,14 @@ class FarmWallLink:
         inp = StepInputs()
         inp.wire.append(WireBytes(self.now_ns, data))
         self._step(inp)
+
+    def write_schedule(self, schedule: Sequence[tuple[int, bytes]]) -> list[int]:
+        """A case's writes with their offsets in one control query (`schedule`): the serving
+        process times them next to the port, so neither zenoh nor this process's
+        scheduling moves a pause inside a packet; the rig-clock times they went out."""
+        sent = self.target.write_schedule(schedule)
+        self._mark = (self.target.now_ns, time.monotonic_ns())
+        return sent
 
     def received(self) -> list[tuple[int, bytes]]:
         """The chunks the rig read since the last call, time-stamped by the rig."""

@@ -41,6 +41,7 @@ from hil.targets.base import (
     UartFault,
     WireBytes,
 )
+from hil.targets.serial_board import check_schedule
 from protocol.directions import REPLY, REQUEST
 
 DEFAULT_LEASE_S = 3.0
@@ -334,6 +335,8 @@ class ServedRig:
             else:  # a simulator: at the start of the next step
                 self._pending.wire.append(WireBytes(t.now_ns, data))
             return {"now_ns": t.now_ns}
+        if op == "schedule":
+            return self._schedule(req)
         if op == "fault":
             return self._fault(req)
         if op == "run":
@@ -346,6 +349,28 @@ class ServedRig:
             return {"now_ns": t.now_ns, "replies": [c.data for c in out.tx],
                     "notes": [n.text for n in out.notes]}
         raise FarmRefused(f"control {op!r}: use {', '.join(keys.CONTROL_OPS)}")
+
+    def _schedule(self, req: dict[str, Any]) -> dict[str, Any]:
+        """Timed writes on a wall-clock rig: `schedule` is `[[offset_ns, data], ...]`, written
+        here, next to the port, at those offsets from the query's arrival (the target's
+        `write_schedule`), so the network's and the client's delays move no pause."""
+        t = self.target
+        items = req.get("schedule")
+        if not isinstance(items, list) or not items:
+            raise FarmRefused("schedule needs a non-empty list of [offset_ns, data] pairs")
+        plan = [tuple(i) if isinstance(i, list) else i for i in items]
+        check_schedule(plan)  # ValueError: back to the client as the reply's error
+        if not t.is_open:
+            raise FarmRefused(f"rig {self.name} is off: open it before writing")
+        write_schedule = getattr(t, "write_schedule", None)
+        if not callable(write_schedule):
+            raise FarmRefused(
+                f"rig {self.name}: a write schedule is for wall-clock rigs ({t.description} "
+                "runs in virtual time: a step places its inputs to the nanosecond)")
+        sent = write_schedule(plan)
+        self._put("uart", t.now_ns, [(at, REQUEST, -1, bytes(data))
+                                     for at, (_o, data) in zip(sent, plan, strict=True)])
+        return {"sent_ns": sent, "now_ns": t.now_ns}
 
     def _fault(self, req: dict[str, Any]) -> dict[str, Any]:
         t = self.target

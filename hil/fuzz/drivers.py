@@ -15,7 +15,7 @@ from __future__ import annotations
 
 import signal
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from typing import TYPE_CHECKING, Protocol
 
@@ -258,6 +258,11 @@ class WallLink(Protocol):
 
     def write(self, data: bytes) -> None: ...
 
+    def write_schedule(self, schedule: Sequence[tuple[int, bytes]]) -> list[int]:
+        """Write each `(offset_ns, data)` at its offset from now, a pause never shorter
+        than planned, timed next to the port; the link-clock times the writes went out."""
+        ...
+
     def received(self) -> list[tuple[int, bytes]]: ...
 
 
@@ -274,11 +279,12 @@ class WallDriver:
     * the board's chip select is tied high (the harness cannot lower it), so `I` is honoured:
       `bring_up()` finds the board under its ID or gives it the ID from the start-up ID, and
       the model never lets a case give it another;
-    * sends that follow each other on the wire go in one `write()` (the model has them back to
-      back; separate writes would let the host's scheduling put gaps inside a packet), and
-      every write waits at least its planned pause after the previous one: a pause can only
-      grow on the host's side; what the link adds either way is the model's
-      `LINK_JITTER_NS`;
+    * sends that follow each other on the wire go in one write (the model has them back to
+      back; separate writes would let the host's scheduling put gaps inside a packet), and a
+      case's writes go as one schedule with their planned offsets (`write_schedule`), timed
+      by the process next to the port (this one for a port, the serving process for a rig of
+      the farm): every write waits at least its planned pause after the previous one, a pause
+      can only grow there, and what that process adds is the model's `LINK_JITTER_NS`;
     * a case's replies are read until the supervisor's reply timeout has passed after the last
       one was due (`reply_timeout_ms` of the target), so they do not leak into the next case;
     * the board has a motor: `H` after every case stops what a fuzzed `W` started before the
@@ -366,22 +372,23 @@ class WallDriver:
         return [(t, bytes(d)) for t, d in out]
 
     def run(self, seg: Segment) -> Observation:
-        """Write each write when its time comes (from now, never sooner after the previous
-        write than planned), read what arrives until the segment is over plus the reply
-        timeout. Times in the observation are the segment's own, so the oracle can attribute
-        replies to cases."""
+        """Write the segment's writes as one schedule from the first one's time (never
+        sooner after the previous write than planned), read what arrives until the segment is
+        over plus the reply timeout. Times in the observation are the segment's own, so the
+        oracle can attribute replies to cases."""
         obs = Observation()
         link = self.link
         try:
             base = link.now_ns - seg.start_ns
-            late = 0  # how far the writes run behind the plan: it only grows
-            for t, data in self._writes(seg):
-                due = base + t + late
-                while (now := link.now_ns) < due:
+            late = 0  # how far the writes ran behind the plan
+            writes = self._writes(seg)
+            if writes:
+                first = writes[0][0]
+                while (now := link.now_ns) < base + first:
                     self._read(obs, base)
-                    time.sleep(min(0.0005, (due - now) / 1e9))
-                late = max(late, link.now_ns - base - t)
-                link.write(data)
+                    time.sleep(min(0.0005, (base + first - now) / 1e9))
+                sent = link.write_schedule([(t - first, data) for t, data in writes])
+                late = max(0, *(s - base - t for s, (t, _d) in zip(sent, writes, strict=True)))
             end = base + seg.end_ns + late + self.latency_ns
             while link.now_ns < end:
                 self._read(obs, base)

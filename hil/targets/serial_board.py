@@ -15,6 +15,7 @@ from __future__ import annotations
 import threading
 import time
 from collections import deque
+from collections.abc import Sequence
 from typing import cast
 
 import serial
@@ -142,6 +143,27 @@ class SerialBoardTarget(Target):
                 self._reconnect(f"write failed: {e}", port)
         raise TargetError(f"{self.description}: cannot write after reconnecting")
 
+    def write_schedule(self, schedule: Sequence[tuple[int, bytes]]) -> list[int]:
+        """Write each `(offset_ns, data)` when its offset from now comes, in order; a write
+        never goes sooner after the one before than planned (when one goes late, the later
+        ones keep their pauses after it). The times the writes went out (ns since open).
+
+        The one place a wall-clock link times a plan's writes: `hil fuzz` on a port calls it
+        here, and a rig of the farm runs it in its serving process (ctl/schedule,
+        docs/farm.md), next to the port, so the network never moves a pause."""
+        check_schedule(schedule)
+        start = self._now_ns()
+        late = 0
+        sent: list[int] = []
+        for offset, data in schedule:
+            due = start + offset + late
+            while (now := self._now_ns()) < due:
+                time.sleep((due - now) / 1e9)
+            late = max(late, now - start - offset)
+            self.write(data)
+            sent.append(now)
+        return sent
+
     def _connect(self, deadline: float) -> serial.SerialBase:
         last = ""
         while True:
@@ -194,3 +216,27 @@ class SerialBoardTarget(Target):
                 continue
             if data:
                 self._rx.append((self._now_ns(), data))
+
+
+MAX_SCHEDULE_NS = 10_000_000_000  # a case's writes span well under a second
+
+
+def check_schedule(schedule: Sequence[tuple[int, bytes]]) -> None:
+    """ValueError saying what is wrong with a write schedule: a list of `(offset_ns, data)`,
+    offsets (ns from the schedule's start) non-negative, in order, within 10 s, data bytes."""
+    last = 0
+    for i, item in enumerate(schedule):
+        if not (isinstance(item, (tuple, list)) and len(item) == 2):
+            raise ValueError(f"write schedule entry {i}: {item!r} is no (offset_ns, bytes) pair")
+        offset, data = item
+        if not isinstance(offset, int) or isinstance(offset, bool):
+            raise ValueError(f"write schedule entry {i}: offset {offset!r} is no integer of ns")
+        if not isinstance(data, (bytes, bytearray)):
+            raise ValueError(f"write schedule entry {i}: data {type(data).__name__} is not bytes")
+        if offset < last:
+            raise ValueError(f"write schedule entry {i}: offset {offset} ns comes before the "
+                             f"previous entry's {last} ns: give the offsets in order, from 0")
+        if offset > MAX_SCHEDULE_NS:
+            raise ValueError(f"write schedule entry {i}: offset {offset} ns is past "
+                             f"{MAX_SCHEDULE_NS // 1_000_000_000} s: split the plan")
+        last = offset
