@@ -355,7 +355,9 @@ class ZenohTarget(Target):
         process writes each `(offset_ns, data)` at its offset from the query's arrival, next
         to the port; the rig-clock times they went out (the rig's clock is updated too)."""
         check_schedule(schedule)
-        rep = self.control("schedule", schedule=[[int(o), bytes(d)] for o, d in schedule])
+        span_s = (schedule[-1][0] if schedule else 0) / 1e9  # the query lasts the schedule
+        rep = self.control("schedule", timeout_s=self.timeout_s + span_s,
+                           schedule=[[int(o), bytes(d)] for o, d in schedule])
         try:
             sent = [int(t) for t in rep["sent_ns"]]
             self._now = int(rep["now_ns"])
