@@ -388,6 +388,10 @@ class WallDriver:
                     self._read(obs, base)
                     time.sleep(min(0.0005, (base + first - now) / 1e9))
                 sent = link.write_schedule([(t - first, data) for t, data in writes])
+                # the plan starts where its first write went out on the link's clock (a
+                # query to a rig of the farm arrives when it arrives): the replies are
+                # timed from there, and `late` is what the link's side added after it
+                base = sent[0] - first
                 late = max(0, *(s - base - t for s, (t, _d) in zip(sent, writes, strict=True)))
             end = base + seg.end_ns + late + self.latency_ns
             while link.now_ns < end:
