@@ -149,7 +149,14 @@ def handover(ep: str, rig: str, session: Any) -> float:
         p.wait(5)
 
 
-def fuzz_scaling(rigs: int, cases_per_rig: int, batch: int) -> dict[str, Any]:
+def _finding(f: Any) -> str:
+    """A finding's signature and its first failure's detail ('timeout:status: e returned -5,
+    want -2'): what tells a pause moved inside a packet from, say, the overload guard."""
+    detail = next((str(x.get("detail", "")) for x in f.failures if x.get("detail")), "")
+    return f"{f.signature}: {detail}" if detail else str(f.signature)
+
+
+def fuzz_scaling(rigs: int, cases_per_rig: int, batch: int, seed: int = 1) -> dict[str, Any]:
     """Cases/s of `hil fuzz --farm` on 1 and on `rigs` pty-sim rigs behind one router."""
     from hil.fuzz import campaign
 
@@ -170,11 +177,11 @@ def fuzz_scaling(rigs: int, cases_per_rig: int, batch: int) -> dict[str, Any]:
         time.sleep(0.5)
         out: dict[str, Any] = {}
         for label, pattern, n in (("one", "wall-1", 1), ("all", "wall-*", rigs)):
-            cfg = campaign.Config(cases=cases_per_rig * n, batch=batch, seed=1, minimise=False,
+            cfg = campaign.Config(cases=cases_per_rig * n, batch=batch, seed=seed, minimise=False,
                                   node_id=ord("9"), farm=pattern, connect=ep)
             res = campaign.run(cfg)
             out[label] = {"rigs": n, "cases": res.cases, "failed": res.failed,
-                          "findings": sorted(f.signature for f in res.findings),
+                          "findings": sorted(_finding(f) for f in res.findings),
                           "wall_s": round(res.wall_s, 2),
                           "cases_per_s": round(res.cases / res.wall_s, 2)}
         out["speed_up"] = round(out["all"]["cases_per_s"] / out["one"]["cases_per_s"], 2)
@@ -200,6 +207,7 @@ def main() -> int:
     ap.add_argument("--fuzz-rigs", type=int, default=4,
                     help="pty-sim rigs of the fuzz scaling test (0: skip it)")
     ap.add_argument("--fuzz-cases", type=int, default=600, help="fuzz cases per rig")
+    ap.add_argument("--fuzz-seed", type=int, default=1, help="the fuzz campaigns' seed")
     ap.add_argument("--fuzz-batch", type=int, default=600,
                     help="cases per shard (each shard starts a fresh real-time simulator: "
                     "small shards measure its start-up more than the farm)")
@@ -216,7 +224,8 @@ def main() -> int:
     if not args.skip_load and load_test(args, result):
         return 1
     if args.fuzz_rigs:
-        result["fuzz"] = fuzz_scaling(args.fuzz_rigs, args.fuzz_cases, args.fuzz_batch)
+        result["fuzz"] = fuzz_scaling(args.fuzz_rigs, args.fuzz_cases, args.fuzz_batch,
+                                      args.fuzz_seed)
     if args.json:
         print(json.dumps(result, indent=1))
         return 0
