@@ -27,6 +27,7 @@ import zenoh
 from hil.farm import keys, wire
 from hil.farm.config import Security, connect_endpoints, open_session
 from hil.targets.base import StepInputs, StepOutputs, Target, TargetError
+from hil.targets.serial_board import check_schedule
 
 TOKEN_ENV = "HIL_FARM_TOKEN"  # "rig=token[,rig=token...]": locks held by a parent process
 OWNER_ENV = "HIL_FARM_OWNER"
@@ -332,7 +333,7 @@ class ZenohTarget(Target):
                       f"the serving process is gone or stuck{lost}")
 
     def control(self, op: str, timeout_s: float | None = None, **fields: Any) -> dict[str, Any]:
-        """One control query (open, close, power, read_var, write, fault, run) with the
+        """One control query (open, close, power, read_var, write, schedule, fault, run) with the
         lock's token; its reply."""
         rep = query(self.session, keys.ctl(self.rig, op), {"token": self.token, **fields},
                     timeout_s=timeout_s or self.timeout_s, what=op)
@@ -348,6 +349,25 @@ class ZenohTarget(Target):
     def write(self, data: bytes) -> None:
         """UART bytes on the rig's wire now (a simulated rig: at the start of the next step)."""
         self.control("write", data=bytes(data))
+
+    def write_schedule(self, schedule: Sequence[tuple[int, bytes]]) -> list[int]:
+        """Timed writes on a wall-clock rig in one control query (`schedule`): the serving
+        process writes each `(offset_ns, data)` at its offset from the query's arrival, next
+        to the port; the rig-clock times they went out (the rig's clock is updated too)."""
+        check_schedule(schedule)
+        span_s = (schedule[-1][0] if schedule else 0) / 1e9  # the query lasts the schedule
+        rep = self.control("schedule", timeout_s=self.timeout_s + span_s,
+                           schedule=[[int(o), bytes(d)] for o, d in schedule])
+        try:
+            sent = [int(t) for t in rep["sent_ns"]]
+            self._now = int(rep["now_ns"])
+        except (KeyError, TypeError, ValueError) as e:
+            raise FarmError(f"{self.description}: a schedule reply without its times ({e}): "
+                            "is the serving process older than this client?") from e
+        if len(sent) != len(schedule):
+            raise FarmError(f"{self.description}: {len(sent)} write times for "
+                            f"{len(schedule)} writes in the schedule's reply")
+        return sent
 
 
 def target_factory(arg: str, **opts: Any) -> Target:
