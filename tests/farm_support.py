@@ -103,3 +103,40 @@ def serving(name: str = "bench-1", *extra: str, env: dict[str, str] | None = Non
         yield proc, ep
     finally:
         proc.stop()
+
+
+def free_rigs(pattern: str, ep: str) -> list[dict]:
+    """The free rigs matching pattern on the farm at ep ([] while the router is not up)."""
+    from hil.farm import fuzz as farm_fuzz
+
+    try:
+        return farm_fuzz.free_rigs(pattern, ep)
+    except ValueError:
+        return []
+
+
+@contextmanager
+def routed_rigs(names: tuple[str, ...], *serve_args: str,
+                timeout_s: float = 10.0) -> Iterator[tuple[str, dict[str, Proc]]]:
+    """A router on a free port and one `hil farm serve --name N SERVE_ARGS` per name joined to
+    it, waited for until every rig is free: (endpoint, {name: process}); all stopped after."""
+    import time
+
+    ep = endpoint()
+    procs = [Proc(hil("farm", "router", "--listen", ep))]
+    servers: dict[str, Proc] = {}
+    try:
+        for name in names:
+            servers[name] = Proc(hil("farm", "serve", "--name", name, *serve_args,
+                                     "--connect", ep))
+            procs.append(servers[name])
+        found = {r["name"] for r in free_rigs("*", ep)}
+        deadline = time.monotonic() + timeout_s
+        while not set(names) <= found:
+            assert time.monotonic() < deadline, "the rigs did not appear on the router"
+            time.sleep(0.1)
+            found = {r["name"] for r in free_rigs("*", ep)}
+        yield ep, servers
+    finally:
+        for p in reversed(procs):
+            p.stop()

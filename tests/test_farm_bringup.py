@@ -8,18 +8,16 @@ from __future__ import annotations
 import io
 import os
 import signal
-import time
 from types import SimpleNamespace
 
 import pytest
-from farm_support import Proc, endpoint, hil, needs_sim
+from farm_support import free_rigs, needs_sim, routed_rigs
 
 from hil.bringup import procedure
 from hil.bringup.cli import InputError, plan
 from hil.bringup.station import quiet_openhtf
 from hil.cli import build_parser
 from hil.cli import main as cli_main
-from hil.farm import fuzz as farm_fuzz
 from hil.farm.client import list_rigs, shared_session
 
 pytestmark = needs_sim
@@ -34,27 +32,8 @@ TITLES = {procedure.CHECK_BY_ID[c].title for c in CHECKS}
 @pytest.fixture(scope="module")
 def farm():
     """A router and two serving processes, bf-1 and bf-2, one simulated board each."""
-    ep = endpoint()
-    procs = [Proc(hil("farm", "router", "--listen", ep))]
-    try:
-        for name in ("bf-1", "bf-2"):
-            procs.append(Proc(hil("farm", "serve", "--name", name, "--target", "sim",
-                                  "--connect", ep)))
-        deadline = time.monotonic() + 10
-        while len(_free(ep)) < 2:
-            assert time.monotonic() < deadline, "the rigs did not appear on the router"
-            time.sleep(0.1)
-        yield SimpleNamespace(ep=ep, servers={"bf-1": procs[1], "bf-2": procs[2]})
-    finally:
-        for p in reversed(procs):
-            p.stop()
-
-
-def _free(ep: str) -> list[dict]:
-    try:
-        return farm_fuzz.free_rigs("bf-*", ep)
-    except ValueError:
-        return []
+    with routed_rigs(("bf-1", "bf-2"), "--target", "sim") as (ep, servers):
+        yield SimpleNamespace(ep=ep, servers=servers)
 
 
 def _station(ep: str, tmp_path, *extra: str):
@@ -85,7 +64,8 @@ def test_a_slot_per_free_rig_each_locked_for_the_run_and_both_boards_pass(farm, 
     assert [r.outcome for r in results] == ["PASS", "PASS"], [r.message for r in results]
     assert seen.get("bf-1") == "locked" or seen.get("bf-2") == "locked", seen
     # the locks went with the run
-    assert {r["name"]: r["state"] for r in _free(farm.ep)} == {"bf-1": "free", "bf-2": "free"}
+    states = {r["name"]: r["state"] for r in free_rigs("bf-*", farm.ep)}
+    assert states == {"bf-1": "free", "bf-2": "free"}
 
 
 def test_farm_slots_are_checked_before_anything_runs(farm, tmp_path, capsys):

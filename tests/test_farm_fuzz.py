@@ -13,7 +13,7 @@ from types import SimpleNamespace
 from typing import Any
 
 import pytest
-from farm_support import ROOT, Proc, child_env, endpoint, hil, needs_sim
+from farm_support import ROOT, child_env, hil, needs_sim, routed_rigs
 
 from hil.cli import main as cli_main
 from hil.farm import fuzz as farm_fuzz
@@ -32,27 +32,8 @@ CASES, BATCH = 240, 40
 @pytest.fixture(scope="module")
 def farm():
     """A router and two serving processes (fz-1, fz-2) joined to it, zero-time vmcu."""
-    ep = endpoint()
-    procs = [Proc(hil("farm", "router", "--listen", ep))]
-    try:
-        for name in ("fz-1", "fz-2"):
-            procs.append(Proc(hil("farm", "serve", "--name", name, "--target", "sim",
-                                  "--timing", "zero", "--connect", ep)))
-        deadline = time.monotonic() + 10
-        while len(_free("fz-*", ep)) < 2:
-            assert time.monotonic() < deadline, "the rigs did not appear on the router"
-            time.sleep(0.1)
-        yield SimpleNamespace(ep=ep, servers={"fz-1": procs[1], "fz-2": procs[2]})
-    finally:
-        for p in reversed(procs):
-            p.stop()
-
-
-def _free(pattern: str, ep: str) -> list[dict]:
-    try:
-        return farm_fuzz.free_rigs(pattern, ep)
-    except ValueError:
-        return []
+    with routed_rigs(("fz-1", "fz-2"), "--target", "sim", "--timing", "zero") as (ep, servers):
+        yield SimpleNamespace(ep=ep, servers=servers)
 
 
 def _cfg(**kw) -> campaign.Config:
@@ -145,20 +126,8 @@ WALL_CASES, WALL_BATCH = 16, 8
 def wall_farm():
     """A router and two served pty-sim rigs (the simulator in real time behind a pty: a
     board's wall-clock link), pw-1 and pw-2."""
-    ep = endpoint()
-    procs = [Proc(hil("farm", "router", "--listen", ep))]
-    try:
-        for name in ("pw-1", "pw-2"):
-            procs.append(Proc(hil("farm", "serve", "--name", name, "--target", "pty-sim",
-                                  "--connect", ep)))
-        deadline = time.monotonic() + 10
-        while len(_free("pw-*", ep)) < 2:
-            assert time.monotonic() < deadline, "the rigs did not appear on the router"
-            time.sleep(0.1)
+    with routed_rigs(("pw-1", "pw-2"), "--target", "pty-sim") as (ep, _servers):
         yield ep
-    finally:
-        for p in reversed(procs):
-            p.stop()
 
 
 def test_a_campaign_on_wall_clock_rigs_gives_no_finding_and_the_same_result_on_1_and_2(

@@ -12,14 +12,24 @@ from fuzz_support import MUTANT, sim_exe
 
 from hil.fuzz import campaign
 from hil.fuzz.campaign import Config, run
-from hil.fuzz.drivers import SimDriver
+from hil.fuzz.drivers import SimDriver, heartbeat_times
 from hil.fuzz.fault import REGISTRY
+from hil.fuzz.model import HEARTBEAT_PERIOD_NS, MS
 from hil.fuzz.reproducer import load, replay
 
 
 def _cfg(tmp_path, **kw) -> Config:
     kw.setdefault("firmware", str(sim_exe()))
     return Config(reproducers=tmp_path / "repro", jobs=1, **kw)
+
+
+def test_heartbeat_times_skip_the_pulses_inside_a_gap():
+    # pulses at 0.5 ms + k ms (the drivers' phase, away from case boundaries)
+    assert HEARTBEAT_PERIOD_NS == MS
+    assert list(heartbeat_times(0, 5 * MS, [])) == [k * MS + MS // 2 for k in range(5)]
+    # gaps [1.2, 3.6) and [5, 6) ms drop the pulses at 1.5, 2.5, 3.5 and 5.5 ms; in any order
+    got = list(heartbeat_times(MS, 6 * MS, [(5 * MS, 6 * MS), (1200_000, 3600_000)]))
+    assert got == [4500_000]
 
 
 def test_campaign_with_every_fault_class_passes_on_the_firmware(tmp_path):

@@ -38,6 +38,7 @@ from hil.fuzz.drivers import (
     TargetKilled,
     TargetUnavailable,
     WallDriver,
+    heartbeat_times,
 )
 from hil.fuzz.model import HEARTBEAT_PERIOD_NS, MS
 from hil.fuzz.oracle import Observation, PinEdge, TxByte
@@ -200,17 +201,8 @@ class FarmDriver:
 
     @staticmethod
     def _heartbeats(inp: StepInputs, t0: int, t1: int, gaps: list[tuple[int, int]]) -> None:
-        period = HEARTBEAT_PERIOD_NS
-        k = -((-(t0 - HEARTBEAT_PHASE_NS)) // period)
-        t = k * period + HEARTBEAT_PHASE_NS
-        gaps.sort()
-        g = 0
-        while t < t1:
-            while g < len(gaps) and gaps[g][1] <= t:
-                g += 1
-            if not (g < len(gaps) and gaps[g][0] <= t < gaps[g][1]):
-                _pulse(inp, t)
-            t += period
+        for t in heartbeat_times(t0, t1, gaps):
+            _pulse(inp, t)
 
     def close(self) -> None:
         """Power off and release the rig (a rig already gone too)."""

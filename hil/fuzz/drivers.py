@@ -15,7 +15,7 @@ from __future__ import annotations
 
 import signal
 import time
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Iterator, Sequence
 from dataclasses import dataclass
 from typing import TYPE_CHECKING, Protocol
 
@@ -225,20 +225,11 @@ class SimDriver:
                            [PinEdge(p.t_ns, p.pin, names[p.state & 3]) for p in out.pins])
 
     def _heartbeats(self, t0: int, t1: int, gaps: list[tuple[int, int]]) -> None:
-        period = HEARTBEAT_PERIOD_NS
-        k = -((-(t0 - HEARTBEAT_PHASE_NS)) // period)
-        t = k * period + HEARTBEAT_PHASE_NS
         node = self.node
         if node is None:
             raise TargetError("the fuzz target is not open")
-        gaps.sort()
-        g = 0
-        while t < t1:
-            while g < len(gaps) and gaps[g][1] <= t:
-                g += 1
-            if not (g < len(gaps) and gaps[g][0] <= t < gaps[g][1]):
-                node.heartbeat(at=t, width_ns=HEARTBEAT_WIDTH_NS)
-            t += period
+        for t in heartbeat_times(t0, t1, gaps):
+            node.heartbeat(at=t, width_ns=HEARTBEAT_WIDTH_NS)
 
     def close(self) -> None:
         """Stop the engine (a dead one too)."""
@@ -247,6 +238,21 @@ class SimDriver:
         except Exception:  # noqa: BLE001 - a dying process must not stop the campaign
             pass
         self.node = None
+
+
+def heartbeat_times(t0: int, t1: int, gaps: list[tuple[int, int]]) -> Iterator[int]:
+    """The heartbeat pulses in [t0, t1): every HEARTBEAT_PERIOD_NS at HEARTBEAT_PHASE_NS,
+    except those inside one of the [start, end) gaps (a case's HeartbeatGap)."""
+    period = HEARTBEAT_PERIOD_NS
+    t = -((-(t0 - HEARTBEAT_PHASE_NS)) // period) * period + HEARTBEAT_PHASE_NS
+    gaps = sorted(gaps)
+    g = 0
+    while t < t1:
+        while g < len(gaps) and gaps[g][1] <= t:
+            g += 1
+        if not (g < len(gaps) and gaps[g][0] <= t < gaps[g][1]):
+            yield t
+        t += period
 
 
 class WallLink(Protocol):
