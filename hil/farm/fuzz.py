@@ -39,6 +39,7 @@ from hil.fuzz.drivers import (
     TargetUnavailable,
     WallDriver,
     heartbeat_times,
+    startup_version,
 )
 from hil.fuzz.model import HEARTBEAT_PERIOD_NS, MS
 from hil.fuzz.oracle import Observation, PinEdge, TxByte
@@ -56,7 +57,6 @@ from hil.targets.base import (
     UartFault,
     WireBytes,
 )
-from protocol import Decoder, PacketEvent
 
 FLAG_NAMES = ((1, "framing"), (2, "parity"), (4, "break"))  # the vmcu's bits (hil/sim/link)
 
@@ -153,12 +153,7 @@ class FarmDriver:
         inp.pins.sort(key=lambda p: p.t_ns)
         out = StepOutputs()
         self._step(warm, inp, out)
-        version = None
-        for ev in Decoder().feed(b"".join(c.data for c in out.tx)):
-            if isinstance(ev, PacketEvent) and ev.cmd == ord("R") and ev.id == self.node_id:
-                version = ev.data
-        if version is None:
-            raise TargetDied("crash", "no reply to R at start-up (ID assignment failed?)")
+        version = startup_version(b"".join(c.data for c in out.tx), self.node_id)
         return Session(warm, version, HEARTBEAT_PHASE_NS)
 
     def run(self, seg: Segment) -> Observation:

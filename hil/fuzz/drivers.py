@@ -191,12 +191,7 @@ class SimDriver:
         node.uart_send(fac.raw(self.node_id, ord("R"), b""), at=4 * MS)
         node.uart_send(fac.status_read(self.node_id), at=9 * MS)
         out = self._run(warm)
-        version = None
-        for ev in Decoder().feed(bytes(b.byte for b in out.bytes)):
-            if isinstance(ev, PacketEvent) and ev.cmd == ord("R") and ev.id == self.node_id:
-                version = ev.data
-        if version is None:
-            raise TargetDied("crash", "no reply to R at start-up (ID assignment failed?)")
+        version = startup_version(bytes(b.byte for b in out.bytes), self.node_id)
         return Session(warm, version, HEARTBEAT_PHASE_NS)
 
     def run(self, seg: Segment) -> Observation:
@@ -238,6 +233,18 @@ class SimDriver:
         except Exception:  # noqa: BLE001 - a dying process must not stop the campaign
             pass
         self.node = None
+
+
+def startup_version(replies: bytes, node_id: int) -> bytes:
+    """The version string the node answered `R` with in the bytes it sent at start-up;
+    TargetDied when there is none (the ID assignment failed, the firmware did not start)."""
+    version = None
+    for ev in Decoder().feed(replies):
+        if isinstance(ev, PacketEvent) and ev.cmd == ord("R") and ev.id == node_id:
+            version = ev.data
+    if version is None:
+        raise TargetDied("crash", "no reply to R at start-up (ID assignment failed?)")
+    return version
 
 
 def heartbeat_times(t0: int, t1: int, gaps: list[tuple[int, int]]) -> Iterator[int]:
