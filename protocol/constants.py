@@ -18,6 +18,9 @@ HEARTBEAT_PERIOD_US: int = int(_K["heartbeat_period_us"])
 HEARTBEAT_LOST_MS: int = int(_K["heartbeat_lost_ms"])
 FCY_HZ: int = int(_K["fcy_hz"])  # the dsPIC30F instruction clock
 XTAL_HZ: int = int(_K["xtal_hz"])
+# dsPID's overload guard: more than this motor current for longer than this trips it (-30)
+MC_CURRENT_LIMIT_MA: int = int(_K["mc_current_limit_ma"])
+MC_CURRENT_LIMIT_MS: int = int(_K["mc_current_limit_ms"])
 
 __all__ = [
     "BAUD",
@@ -26,6 +29,8 @@ __all__ = [
     "FCY_HZ",
     "HEARTBEAT_LOST_MS",
     "HEARTBEAT_PERIOD_US",
+    "MC_CURRENT_LIMIT_MA",
+    "MC_CURRENT_LIMIT_MS",
     "RX_TIMEOUT_TICKS",
     "TICK_US",
     "XTAL_HZ",

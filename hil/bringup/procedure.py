@@ -45,6 +45,7 @@ from hil.bringup.plugs import InstrumentsPlug, OperatorPlug, TargetPlug
 from hil.bringup.status import MeasurementView
 from hil.report import Limit, LimitSet, load_limit_file
 from hil.targets.rig import Rig
+from protocol.constants import MC_CURRENT_LIMIT_MA
 from protocol.nodes import mc as cmds
 
 LIMITS_TOPIC = "bringup"
@@ -59,7 +60,6 @@ FOREIGN_ID = "5"  # an ID no board on the station has: packets to it are framed,
 GAIN_LOAD_OHMS = 2.0
 OVERLOAD_LOAD_OHMS = 1.0
 OVERLOAD_SPEED = 500
-OVERLOAD_LIMIT_MA = 2500.0  # firmware/dspid/current.h CURRENT_LIMIT_MA
 #: `R`'s reply is 29 bytes, 5.0 ms on the wire at 57600 baud: longer than the supervisor's
 #: 5 ms reply timeout when it starts late in its 1 ms tick, so the station waits 20 ms
 VERSION_TIMEOUT_MS = 20
@@ -482,7 +482,7 @@ def _overload_trip(p: Phase) -> None:
         mc.set_speed(0)  # re-arms the guard and the bridge
         inst.set_load(None)
         p.run_ms(300)
-    over = next((ti for ti, c in zip(t, ma, strict=True) if abs(c) > OVERLOAD_LIMIT_MA), None)
+    over = next((ti for ti, c in zip(t, ma, strict=True) if abs(c) > MC_CURRENT_LIMIT_MA), None)
     opened = (next((ti for ti, c in zip(t, ma, strict=True) if over is not None and ti > over
                     and abs(c) < 1.0), None))
     p.measure("overload_status", status)

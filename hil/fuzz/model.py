@@ -38,6 +38,7 @@ from hil.fuzz.line import LineTiming
 from hil.targets.base import PINS, VIRTUAL_TIME
 from protocol import PacketEvent, ReferenceDecoder, decode_payload
 from protocol.catalog import default
+from protocol.constants import MC_CURRENT_LIMIT_MA, MC_CURRENT_LIMIT_MS
 
 MS = 1_000_000
 US = 1_000
@@ -56,8 +57,8 @@ CODE = {s.name: s.code for s in _CAT.statuses}
 # the overload guard's limits and the reply buffer's size are the catalogue's constants,
 # which the firmware's generated header (firmware/common/proto_catalog.h) holds too.
 SENSE_V_PER_A = 1.0
-OVERLOAD_LIMIT_MA = int(_C["mc_current_limit_ma"])
-OVERLOAD_LIMIT_MS = int(_C["mc_current_limit_ms"])
+OVERLOAD_LIMIT_MA = MC_CURRENT_LIMIT_MA
+OVERLOAD_LIMIT_MS = MC_CURRENT_LIMIT_MS
 # The reply buffer (uart1.c): a reply that does not fit whole is dropped (and counted in
 # tx_dropped). One slot stays free; the UART itself holds 4 bytes in its FIFO + 1 shifting.
 TX_BUFFER_ROOM = int(_C["mc_tx_buffer_size"]) - 1
