@@ -140,3 +140,14 @@ def routed_rigs(names: tuple[str, ...], *serve_args: str,
     finally:
         for p in reversed(procs):
             p.stop()
+
+
+@pytest.fixture
+def session(farm):
+    """A client session on the module's `farm` fixture's endpoint (import it with `farm`)."""
+    from hil.farm.config import open_session
+
+    s = open_session("client", connect=[farm.ep])
+    yield s
+    s.close()
+

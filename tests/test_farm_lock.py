@@ -14,6 +14,7 @@ from types import SimpleNamespace
 
 import pytest
 from farm_support import ROOT, Proc, child_env, hil, needs_sim, serving
+from farm_support import session as _session
 
 from hil.farm import keys
 from hil.farm.client import FarmError, Lock, Watch, ZenohTarget, query
@@ -29,12 +30,7 @@ def farm():
         yield SimpleNamespace(proc=proc, ep=ep)
 
 
-@pytest.fixture
-def session(farm):
-    s = open_session("client", connect=[farm.ep])
-    yield s
-    s.close()
-
+session = _session  # a client session on `farm`'s endpoint
 
 def _state(session) -> dict:
     return query(session, keys.info("rig-a"))

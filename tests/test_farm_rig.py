@@ -12,11 +12,11 @@ from types import SimpleNamespace
 
 import pytest
 from farm_support import ROOT, child_env, hil, needs_sim, serving
+from farm_support import session as _session
 
 from hil.cli import main as cli_main
 from hil.farm import keys, wire
 from hil.farm.client import FarmError, Lock, Watch, ZenohTarget, list_rigs, parse_url, query
-from hil.farm.config import open_session
 from hil.farm.stepped import SteppedSim
 from hil.targets import check_target, make_target
 from hil.targets.base import (
@@ -40,12 +40,7 @@ def farm():
         yield SimpleNamespace(proc=proc, ep=ep)
 
 
-@pytest.fixture
-def session(farm):
-    s = open_session("client", connect=[farm.ep])
-    yield s
-    s.close()
-
+session = _session  # a client session on `farm`'s endpoint
 
 def _drive(target) -> tuple[list, list, int]:
     with Rig(target, plant="rino") as rig:

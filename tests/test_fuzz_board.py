@@ -19,7 +19,7 @@ from hil.engine.process import engine_program
 from hil.fuzz import campaign
 from hil.fuzz.campaign import Config, run
 from hil.fuzz.case import Case, Send
-from hil.fuzz.drivers import SerialDriver, TargetUnavailable
+from hil.fuzz.drivers import SerialDriver, TargetUnavailable, WallDriver
 from hil.fuzz.model import LINK_JITTER_NS, Conditions, FirmwareModel, Unfollowable
 from hil.fuzz.packets import PacketFactory
 from hil.fuzz.schedule import Planned, Segment
@@ -73,6 +73,49 @@ def test_sends_back_to_back_on_the_wire_go_in_one_write():
     case.start_ns = 1000
     writes = drv._writes(Segment(1000, 10**9, [Planned(case, None)]))  # type: ignore[arg-type]
     assert writes == [(1000, a), (1000 + int(20 * byte), a + FAC.status_read(ID))]
+
+
+class _RecordingLink:
+    """A WallLink that answers nothing and keeps what the driver asked of it."""
+
+    def __init__(self) -> None:
+        self.schedules: list[list[tuple[int, bytes]]] = []
+        self.writes: list[bytes] = []
+
+    @property
+    def now_ns(self) -> int:
+        return time.monotonic_ns()
+
+    def write(self, data: bytes) -> None:
+        self.writes.append(data)
+
+    def write_schedule(self, schedule):
+        self.schedules.append(list(schedule))
+        now = self.now_ns
+        return [now + offset for offset, _d in schedule]
+
+    def received(self):
+        return []
+
+
+def test_the_halt_after_a_case_is_the_last_write_of_its_schedule():
+    """A client that runs late must not leave a fuzzed speed running into the overload guard:
+    the `H` is timed with the case's writes, at the end of its reply window."""
+    link = _RecordingLink()
+    drv = WallDriver(link, ID, reply_timeout_ms=5)
+    w = FAC.raw(ID, ord("W"), b"\x00\x10")
+    case = Case(0, "valid", [Send(0, w), Send(3_000_000, FAC.status_read(ID))])
+    case.start_ns = 0
+    drv.run(Segment(0, 4_000_000, [Planned(case, None)]))  # type: ignore[arg-type]
+    (plan,) = link.schedules
+    assert plan[:-1] == [(0, w), (3_000_000, FAC.status_read(ID))]
+    assert plan[-1] == (4_000_000 + 5_000_000, FAC.raw(ID, ord("H"), b""))
+    assert link.writes == []  # nothing after the schedule
+    # a segment with nothing to send still ends with the halt, written on its own
+    empty = Case(0, "quiet", [])
+    empty.start_ns = 0
+    drv.run(Segment(0, 1_000_000, [Planned(empty, None)]))  # type: ignore[arg-type]
+    assert link.writes == [FAC.raw(ID, ord("H"), b"")] and len(link.schedules) == 1
 
 
 def test_a_write_schedule_on_a_port_keeps_its_pauses_and_its_order(monkeypatch):

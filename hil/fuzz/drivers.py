@@ -301,7 +301,8 @@ class WallDriver:
     * a case's replies are read until the supervisor's reply timeout has passed after the last
       one was due (`reply_timeout_ms` of the target), so they do not leak into the next case;
     * the board has a motor: `H` after every case stops what a fuzzed `W` started before the
-      overload guard (-30 after 500 ms over the limit) can trip.
+      overload guard (-30 after 500 ms over the limit) can trip; it is the last write of the
+      case's schedule, at the end of its reply window, so it is timed next to the port too.
 
     Errors of the link (TargetError) become what `died(error)` makes of them: by default a
     TargetDied crash (a port that fails mid-case), the farm's driver maps them its own way.
@@ -400,17 +401,24 @@ class WallDriver:
                 while (now := link.now_ns) < base + first:
                     self._read(obs, base)
                     time.sleep(min(0.0005, (base + first - now) / 1e9))
-                sent = link.write_schedule([(t - first, data) for t, data in writes])
+                # the `H` goes in the schedule too, when the replies are over: timed next to
+                # the port like the case's writes, so a client that runs late cannot leave a
+                # fuzzed speed running into the overload guard
+                halt_at = max(seg.end_ns + self.latency_ns, writes[-1][0])
+                sent = link.write_schedule([(t - first, data) for t, data in writes]
+                                           + [(halt_at - first, self._halt)])
                 # the plan starts where its first write went out on the link's clock (a
                 # query to a rig of the farm arrives when it arrives): the replies are
                 # timed from there, and `late` is what the link's side added after it
                 base = sent[0] - first
-                late = max(0, *(s - base - t for s, (t, _d) in zip(sent, writes, strict=True)))
+                late = max(0, *(s - base - t
+                                for s, (t, _d) in zip(sent[:len(writes)], writes, strict=True)))
             end = base + seg.end_ns + late + self.latency_ns
             while link.now_ns < end:
                 self._read(obs, base)
                 time.sleep(0.0005)
-            link.write(self._halt)
+            if not writes:
+                link.write(self._halt)
             self._read(obs, base)
         except TargetError as e:
             raise self._died(e) from e
