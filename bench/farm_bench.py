@@ -156,8 +156,11 @@ def _finding(f: Any) -> str:
     return f"{f.signature}: {detail}" if detail else str(f.signature)
 
 
-def fuzz_scaling(rigs: int, cases_per_rig: int, batch: int, seed: int = 1) -> dict[str, Any]:
-    """Cases/s of `hil fuzz --farm` on 1 and on `rigs` pty-sim rigs behind one router."""
+def fuzz_scaling(rigs: int, cases_per_rig: int, batch: int, seed: int = 1,
+                 findings_out: Path | None = None) -> dict[str, Any]:
+    """Cases/s of `hil fuzz --farm` on 1 and on `rigs` pty-sim rigs behind one router; with
+    `findings_out`, every finding whole (failures, its case and the cases before it) there as
+    JSON lines, to tell why a real firmware failed."""
     from hil.fuzz import campaign
 
     ep = f"tcp/127.0.0.1:{free_port()}"
@@ -180,6 +183,11 @@ def fuzz_scaling(rigs: int, cases_per_rig: int, batch: int, seed: int = 1) -> di
             cfg = campaign.Config(cases=cases_per_rig * n, batch=batch, seed=seed, minimise=False,
                                   node_id=ord("9"), farm=pattern, connect=ep)
             res = campaign.run(cfg)
+            if findings_out is not None:
+                with findings_out.open("a") as fh:
+                    for f in res.findings:
+                        fh.write(json.dumps({"run": label, "seed": seed, **f.to_json(),
+                                             "case": f.case, "history": f.history}) + "\n")
             out[label] = {"rigs": n, "cases": res.cases, "failed": res.failed,
                           "findings": sorted(_finding(f) for f in res.findings),
                           "wall_s": round(res.wall_s, 2),
@@ -211,6 +219,8 @@ def main() -> int:
     ap.add_argument("--fuzz-batch", type=int, default=600,
                     help="cases per shard (each shard starts a fresh real-time simulator: "
                     "small shards measure its start-up more than the farm)")
+    ap.add_argument("--findings-out", type=Path, default=None,
+                    help="append every fuzz finding, whole, to this file (JSON lines)")
     ap.add_argument("--skip-load", action="store_true", help="only the fuzz scaling test")
     ap.add_argument("--json", action="store_true")
     ap.add_argument("--serve", type=int, default=0, help=argparse.SUPPRESS)
@@ -225,7 +235,7 @@ def main() -> int:
         return 1
     if args.fuzz_rigs:
         result["fuzz"] = fuzz_scaling(args.fuzz_rigs, args.fuzz_cases, args.fuzz_batch,
-                                      args.fuzz_seed)
+                                      args.fuzz_seed, args.findings_out)
     if args.json:
         print(json.dumps(result, indent=1))
         return 0

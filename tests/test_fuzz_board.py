@@ -97,6 +97,11 @@ class _RecordingLink:
     def received(self):
         return []
 
+    def late_input_ns(self) -> int:
+        return self.late_ns
+
+    late_ns = 0
+
 
 def test_the_halt_after_a_case_is_the_last_write_of_its_schedule():
     """A client that runs late must not leave a fuzzed speed running into the overload guard:
@@ -116,6 +121,24 @@ def test_the_halt_after_a_case_is_the_last_write_of_its_schedule():
     empty.start_ns = 0
     drv.run(Segment(0, 1_000_000, [Planned(empty, None)]))  # type: ignore[arg-type]
     assert link.writes == [FAC.raw(ID, ord("H"), b"")] and len(link.schedules) == 1
+
+
+def test_a_case_the_board_took_late_is_not_judged_and_its_status_is_read_again():
+    """A real-time simulator that ran behind the wall clock beyond the model's link jitter
+    mistimed the case's bytes: the observation says why it cannot be judged, and the driver
+    reads the status once more so nothing latched carries into the next case."""
+    link = _RecordingLink()
+    drv = WallDriver(link, ID, reply_timeout_ms=1)
+    case = Case(0, "valid", [Send(0, FAC.raw(ID, ord("P"), b""))])
+    case.start_ns = 0
+    seg = Segment(0, 2_000_000, [Planned(case, None)])
+    link.late_ns = LINK_JITTER_NS  # within the jitter: judged as usual
+    assert drv.run(seg).unjudged == ""  # type: ignore[arg-type]
+    assert link.writes == []
+    link.late_ns = LINK_JITTER_NS + 1
+    obs = drv.run(seg)  # type: ignore[arg-type]
+    assert "4.0 ms behind the wall clock" in obs.unjudged
+    assert FAC.status_read(ID) in link.writes
 
 
 def test_a_write_schedule_on_a_port_keeps_its_pauses_and_its_order(monkeypatch):

@@ -24,6 +24,8 @@ def test_pty_mode_prints_its_pty_then_echoes_through_it():
         assert port.read(4) == b"ping"
         port.close()
         line = json.loads(proc.stdout.readline())
+        while "late_ns" in line:  # the process ran late on a busy host: it says so, then goes on
+            line = json.loads(proc.stdout.readline())
         assert set(line) == {"t_ns", "pin", "value"}
     finally:
         proc.terminate()

@@ -9,6 +9,16 @@
  * without a pty the return wire's bytes are JSON lines too. A pty cannot carry framing,
  * parity or break: the control link can. SIGINT/SIGTERM, or the reader of stdout going
  * away, end the mode with status 0.
+ *
+ * On a loaded host the process can fall behind the wall clock. A slice that runs more than
+ * LATE_NS late is reported as {"t_ns": ..., "late_ns": ...} (when the lateness starts, when
+ * it doubles, and every LATE_REPEAT_NS of virtual time while it lasts): bytes the pty
+ * delivered meanwhile entered the wire at the slice they were read in, so pauses between
+ * them may be shorter or longer than on the user's side by up to that lateness. SIGUSR1
+ * asks for the clock now: {"t_ns": ..., "sync": n, "late_ns": ...} (n counts these answers,
+ * late_ns is how late the process is at that moment, 0 when on time); a process stopped by
+ * the host answers when it runs again, and then says how late it is. The first line (the
+ * pty's) carries the process id to signal.
  */
 #define _GNU_SOURCE /* ppoll, posix_openpt */
 #include "realtime.h"
@@ -25,8 +35,11 @@
 #include <unistd.h>
 
 #define SLICE_NS 1000000u
+#define LATE_NS 2000000u         /* a slice this late is reported */
+#define LATE_REPEAT_NS 10000000u /* and again after this much virtual time while late */
 
-static volatile sig_atomic_t stop;
+static volatile sig_atomic_t stop, sync_wanted;
+static unsigned long long syncs;
 static int master = -1, slave = -1;
 static struct timespec wall0;
 
@@ -36,6 +49,12 @@ static void on_signal(int sig)
 {
     (void)sig;
     stop = 1;
+}
+
+static void on_sync(int sig)
+{
+    (void)sig;
+    sync_wanted = 1;
 }
 
 static uint64_t wall_ns(void)
@@ -69,7 +88,7 @@ static int open_pty(FILE *out)
         }
     }
     fcntl(master, F_SETFL, fcntl(master, F_GETFL) | O_NONBLOCK);
-    fprintf(out, "{\"pty\": \"%s\"}\n", name);
+    fprintf(out, "{\"pty\": \"%s\", \"pid\": %ld}\n", name, (long)getpid());
     fflush(out);
     return 0;
 }
@@ -129,11 +148,31 @@ static void emit(engine_t *e, FILE *out)
         stop = 1;
 }
 
+/* How late the slice ending at `target` starts, at wall time `w`: reported beyond LATE_NS. */
+static void report_lateness(const engine_t *e, uint64_t w, uint64_t target, FILE *out)
+{
+    static uint64_t reported_ns, reported_at;
+    uint64_t late = w > target ? w - target : 0;
+    if (late <= LATE_NS) {
+        reported_ns = 0;
+        return;
+    }
+    if (reported_ns == 0 || late >= 2 * reported_ns || e->now - reported_at >= LATE_REPEAT_NS) {
+        fprintf(out, "{\"t_ns\": %llu, \"late_ns\": %llu}\n", (unsigned long long)e->now,
+                (unsigned long long)late);
+        reported_ns = late;
+        reported_at = e->now;
+    }
+}
+
 int engine_realtime(engine_t *e, int use_pty, FILE *out)
 {
     signal(SIGINT, on_signal);
     signal(SIGTERM, on_signal);
     signal(SIGPIPE, SIG_IGN);
+    struct sigaction sa = {.sa_handler = on_sync}; /* no SA_RESTART: it ends ppoll's wait */
+    sigemptyset(&sa.sa_mask);
+    sigaction(SIGUSR1, &sa, NULL);
     if (e->nbuses == 0 || e->buses[0].master != BUS_MASTER_HOST || e->has_host) {
         fprintf(stderr, "engine: real-time mode needs bus 0 with the harness as master and no "
                         "supervisor emulator (the pty takes its place)\n");
@@ -155,8 +194,17 @@ int engine_realtime(engine_t *e, int use_pty, FILE *out)
             struct timespec ts = {(time_t)(left / 1000000000u), (long)(left % 1000000000u)};
             struct pollfd pfd = {.fd = master, .events = POLLIN};
             int r = ppoll(&pfd, master >= 0 ? 1 : 0, &ts, NULL);
-            if (r > 0 && (pfd.revents & POLLIN))
+            if ((r > 0 && (pfd.revents & POLLIN)) || sync_wanted)
                 break;
+        }
+        uint64_t w = wall_ns();
+        report_lateness(e, w, target, out);
+        if (sync_wanted) {
+            sync_wanted = 0;
+            fprintf(out, "{\"t_ns\": %llu, \"sync\": %llu, \"late_ns\": %llu}\n",
+                    (unsigned long long)e->now, ++syncs,
+                    (unsigned long long)(w > target ? w - target : 0));
+            fflush(out);
         }
         if (master >= 0)
             take_pty_input(e, b);

@@ -85,7 +85,7 @@ class FarmCapture:
             t, mc, duty = item
             rec.pwm(int(t), node_name(int(mc)), float(duty))
         elif stream == "notes":
-            t, mc, text = item
+            t, mc, text = item[:3]
             rec.log(int(t), str(text), level="warning", name=node_name(int(mc)))
 
     def counts(self) -> dict[str, dict[str, int]]:

@@ -333,8 +333,8 @@ class ZenohTarget(Target):
                       f"the serving process is gone or stuck{lost}")
 
     def control(self, op: str, timeout_s: float | None = None, **fields: Any) -> dict[str, Any]:
-        """One control query (open, close, power, read_var, write, schedule, fault, run) with the
-        lock's token; its reply."""
+        """One control query (keys.CONTROL_OPS: open, close, power, read_var, write, schedule,
+        late, fault, run…) with the lock's token; its reply."""
         rep = query(self.session, keys.ctl(self.rig, op), {"token": self.token, **fields},
                     timeout_s=timeout_s or self.timeout_s, what=op)
         return rep if isinstance(rep, dict) else {}

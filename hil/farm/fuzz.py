@@ -217,6 +217,7 @@ class FarmWallLink:
     def __init__(self, target: ZenohTarget) -> None:
         self.target = target
         self._rx: list[tuple[int, bytes]] = []
+        self._late_ns = 0
         self.reset()
 
     def reset(self) -> None:
@@ -235,6 +236,7 @@ class FarmWallLink:
         self.target.step(self.now_ns, inp, out)
         self._mark = (self.target.now_ns, time.monotonic_ns())
         self._rx.extend((c.t_ns, c.data) for c in out.tx)
+        self._late_ns = max([self._late_ns, *(n.late_ns for n in out.notes)])
 
     def write(self, data: bytes) -> None:
         """The bytes on the rig's wire now (what came back meanwhile is kept)."""
@@ -249,6 +251,15 @@ class FarmWallLink:
         sent = self.target.write_schedule(schedule)
         self._mark = (self.target.now_ns, time.monotonic_ns())
         return sent
+
+    def late_input_ns(self) -> int:
+        """The most the rig's board took its input behind the wall clock since the last call,
+        up to now: the late-input notes of its steps and the serving process's answer to a
+        `late` control query (a real-time simulator's own account, asked there); 0 for a
+        board."""
+        asked = int(self.target.control("late").get("late_ns", 0))
+        late, self._late_ns = max(self._late_ns, asked), 0
+        return late
 
     def received(self) -> list[tuple[int, bytes]]:
         """The chunks the rig read since the last call, time-stamped by the rig."""

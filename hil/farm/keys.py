@@ -5,8 +5,8 @@
     dsnavcon/farm/<rig>/lock             queryable: acquire / renew / release / break
     dsnavcon/farm/<rig>/holder/<lock>    liveliness token of the lock's holder
     dsnavcon/farm/<rig>/step             queryable: StepInputs in, StepOutputs out
-    dsnavcon/farm/<rig>/ctl/<op>         queryable: open, close, power, read_var, write, schedule,
-                                         fault, run
+    dsnavcon/farm/<rig>/ctl/<op>         queryable: open, close, power, read_var, read_sfr,
+                                         write, schedule, late, fault, run
     dsnavcon/farm/<rig>/tele/<stream>    publications: uart, pins, pwm, notes (sequenced)
 """
 
@@ -16,8 +16,8 @@ import re
 
 ROOT = "dsnavcon/farm"
 STREAMS = ("uart", "pins", "pwm", "notes")
-CONTROL_OPS = ("open", "close", "power", "read_var", "read_sfr", "write", "schedule", "fault",
-               "run")
+CONTROL_OPS = ("open", "close", "power", "read_var", "read_sfr", "write", "schedule", "late",
+               "fault", "run")
 _NAME = re.compile(r"^[A-Za-z0-9][A-Za-z0-9_.-]{0,63}$")
 
 

@@ -337,6 +337,9 @@ class ServedRig:
             return {"now_ns": t.now_ns}
         if op == "schedule":
             return self._schedule(req)
+        if op == "late":  # how far behind the wall clock the board took its input, since last
+            late = getattr(t, "late_input_ns", None)
+            return {"late_ns": int(late()) if callable(late) and t.is_open else 0}
         if op == "fault":
             return self._fault(req)
         if op == "run":

@@ -123,6 +123,7 @@ class BatchResult:
     findings: list[Finding] = field(default_factory=list)
     virtual_ns: int = 0
     restarts: int = 0
+    unjudged: dict[int, str] = field(default_factory=dict)  # case index -> why not judged
 
 
 def _count(res: BatchResult, v: Verdict) -> None:
@@ -168,6 +169,10 @@ def run_batch(cfg: Config, indices: list[int], driver=None) -> BatchResult:
             except TargetDied as d:
                 died = (d, seg)
                 break
+            if obs.unjudged:  # the target says its observation is no evidence either way
+                res.unjudged.update((p.case.index, obs.unjudged) for p in seg.cases)
+                done += len(seg.cases)
+                continue
             for v in judge.segment(seg, obs):
                 _count(res, v)
                 if not v.passed:
@@ -221,6 +226,7 @@ class Result:
     wall_s: float
     virtual_s: float
     restarts: int
+    unjudged: dict[int, str] = field(default_factory=dict)  # case index -> why not judged
 
     @property
     def cases(self) -> int:
@@ -242,6 +248,7 @@ class Result:
             "faults": {k: {"cases": c[0], "passed": c[1], "failed": c[0] - c[1]}
                        for k, c in sorted(self.counts.items())},
             "skipped": self.skipped,
+            "unjudged": [{"index": i, "why": why} for i, why in sorted(self.unjudged.items())],
             "findings": [f.to_json() for f in self.findings],
         }
 
@@ -270,6 +277,7 @@ def run(cfg: Config) -> Result:
         total.findings += r.findings
         total.virtual_ns += r.virtual_ns
         total.restarts += r.restarts
+        total.unjudged.update(r.unjudged)
         progress.set_postfix(findings=len(total.findings), refresh=False)
         progress.update(sum(n for n, _ in r.counts.values()))
 
@@ -284,7 +292,7 @@ def run(cfg: Config) -> Result:
     wall = time.monotonic() - t0
     findings = sorted(total.findings, key=lambda f: f.index)
     result = Result(cfg, probe.description, total.counts, skipped, findings, wall,
-                    total.virtual_ns / 1e9, total.restarts)
+                    total.virtual_ns / 1e9, total.restarts, dict(sorted(total.unjudged.items())))
     if cfg.minimise:
         _reproduce(cfg, result)
     return result
@@ -431,6 +439,10 @@ def summary_table(result: Result) -> str:
     lines.append(f"{n} cases in {result.wall_s:.2f} s ({rate:.0f} cases/s), "
                  f"{result.virtual_s:.2f} s of virtual time, {result.restarts} restart(s), "
                  f"{len(result.findings)} finding(s)")
+    if result.unjudged:
+        first = next(iter(result.unjudged.values()))
+        lines.append(f"{len(result.unjudged)} case(s) run but not judged (not in the counts "
+                     f"above): {first}")
     for f in result.findings[:10]:
         d = f.failures[0]["detail"] if f.failures else ""
         lines.append(f"  case {f.index} [{f.signature}] {d}"

@@ -36,7 +36,9 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
     """Register `fuzz` on the `hil` command's subparsers."""
     p = subparsers.add_parser("fuzz", help="fault-injection fuzzing campaign",
                               description=__doc__.split("\n")[0])
-    p.add_argument("--target", default="sim", help="sim (default) or a pyserial URL / device")
+    p.add_argument("--target", default="sim",
+                   help="sim (default), pty-sim (the simulator in real time behind a pty, "
+                   "driven as a board) or a pyserial URL / device")
     p.add_argument("--cases", type=positive_int, default=1000,
                    help="number of cases (default 1000)")
     p.add_argument("--seed", default="0", help="campaign seed (same seed, same cases)")
@@ -127,7 +129,7 @@ def _main(args) -> int:
     """The campaign (or the replay) and its report."""
     try:
         if not args.farm:  # before any work: names the bad target or device
-            check_target(args.target, ["sim"])
+            check_target(args.target, ["sim", "pty-sim"])
         cfg = _config(args)
         if args.replay is not None:
             return _replay(args, cfg)

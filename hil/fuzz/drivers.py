@@ -23,7 +23,7 @@ from hil import pins
 from hil.engine.bench import Bench
 from hil.fuzz.case import CurrentSense, HeartbeatGap, HoldRx, Send, StallMain
 from hil.fuzz.line import LineTiming
-from hil.fuzz.model import HEARTBEAT_PERIOD_NS, MS, US
+from hil.fuzz.model import HEARTBEAT_PERIOD_NS, LINK_JITTER_NS, MS, US
 from hil.fuzz.oracle import Observation, PinEdge, TxByte
 from hil.fuzz.packets import PacketFactory
 from hil.fuzz.schedule import Segment
@@ -34,7 +34,9 @@ from protocol.catalog import default as _catalog
 
 if TYPE_CHECKING:
     from hil.engine.session import NodeHandle
+    from hil.targets.serial_board import SerialBoardTarget
 
+RESYNC_TRIES = 100  # reply timeouts to wait for a late simulator to keep time again
 HEARTBEAT_WIDTH_NS = 20 * US
 HEARTBEAT_PHASE_NS = 500 * US  # pulses at 0.5 ms + k ms: away from the case boundaries
 DEFAULT_FIRMWARE = "dspid"
@@ -278,6 +280,11 @@ class WallLink(Protocol):
 
     def received(self) -> list[tuple[int, bytes]]: ...
 
+    def late_input_ns(self) -> int:
+        """How far behind the wall clock the board took its input since the last call (0 for
+        a board: its UART takes bytes as they come; the real-time simulator reports it)."""
+        ...
+
 
 class WallDriver:
     """How a campaign drives a board in wall time over a byte link (`WallLink`): bytes only.
@@ -302,7 +309,13 @@ class WallDriver:
       one was due (`reply_timeout_ms` of the target), so they do not leak into the next case;
     * the board has a motor: `H` after every case stops what a fuzzed `W` started before the
       overload guard (-30 after 500 ms over the limit) can trip; it is the last write of the
-      case's schedule, at the end of its reply window, so it is timed next to the port too.
+      case's schedule, at the end of its reply window, so it is timed next to the port too;
+    * a real-time simulator that fell behind the wall clock during a case (on a loaded host)
+      took the case's bytes at its slice times, not at theirs, so pauses moved by as much: it
+      says so (`late_input_ns`, asked after the case's reply window), and beyond the model's
+      `LINK_JITTER_NS` the case is not judged (`Observation.unjudged`, counted apart) and the
+      board's status is read once more, so what the mistimed bytes latched does not carry
+      into the next case.
 
     Errors of the link (TargetError) become what `died(error)` makes of them: by default a
     TargetDied crash (a port that fails mid-case), the farm's driver maps them its own way.
@@ -420,11 +433,28 @@ class WallDriver:
             if not writes:
                 link.write(self._halt)
             self._read(obs, base)
+            behind = link.late_input_ns()
+            if behind > LINK_JITTER_NS:  # more than the model lets a pause move
+                obs.unjudged = (f"the real-time simulator ran {behind / 1e6:.1f} ms behind the "
+                                "wall clock during the case (a loaded host): its bytes were "
+                                "taken at the simulator's times, not at theirs")
+                self._resync()
         except TargetError as e:
             raise self._died(e) from e
         # a board answers late: everything read belongs to this segment's (single) case
         obs.tx = [TxByte(min(max(t, seg.start_ns), seg.end_ns - 1), b) for t, b in obs.tx]
         return obs
+
+    def _resync(self) -> None:
+        """After a case the board ran late in: once it keeps time again (a few tries), and
+        the replies it still owed have come and gone, read its status, which clears what the
+        mistimed bytes latched."""
+        for _ in range(RESYNC_TRIES):
+            time.sleep(self.latency_ns / 1e9)
+            if self.link.late_input_ns() <= LINK_JITTER_NS:
+                break
+        time.sleep(self.latency_ns / 1e9)
+        self._ask(PacketFactory().status_read(self.node_id), self.node_id, ord("e"))
 
     def _read(self, obs: Observation, base: int) -> None:
         for t, chunk in self.link.received():
@@ -435,11 +465,14 @@ class SerialDriver(WallDriver):
     """A real motor controller behind a pyserial URL (hil/targets/serial_board.py), driven
     in wall time as WallDriver says."""
 
-    def __init__(self, url: str, node_id: int = ord("1"), baud: int = BAUD) -> None:
+    def __init__(self, url: str, node_id: int = ord("1"), baud: int = BAUD,
+                 target: SerialBoardTarget | None = None) -> None:
+        """`target`: the port's target when it is not a plain SerialBoardTarget of `url` (the
+        real-time simulator behind its pty, `pty-sim`, which reports when it runs late)."""
         from hil.targets.serial_board import SerialBoardTarget
 
         self.url = url
-        self.target = SerialBoardTarget(url, baud=baud)
+        self.target = target or SerialBoardTarget(url, baud=baud)
         super().__init__(self.target, node_id, reply_timeout_ms=self.target.reply_timeout_ms,
                          baud=baud, where=url)
         self.capabilities = self.target.capabilities
@@ -472,7 +505,12 @@ class SerialDriver(WallDriver):
 
 
 def make_driver(target: str, node_id: int = ord("1"), firmware: str | None = None):
-    """The driver of a campaign's target: 'sim' or a pyserial URL / device path."""
+    """The driver of a campaign's target: 'sim', 'pty-sim' (the simulator in real time behind
+    its pty, driven as a board) or a pyserial URL / device path."""
     if target == "sim":
         return SimDriver(node_id, firmware)
+    if target == "pty-sim":
+        from hil.targets.pty_sim import PtySimTarget
+
+        return SerialDriver("pty-sim", node_id, target=PtySimTarget())
     return SerialDriver(target.removeprefix("serial:"), node_id)

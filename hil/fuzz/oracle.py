@@ -86,6 +86,9 @@ class Observation:
 
     tx: list[TxByte] = field(default_factory=list)
     pins: list[PinEdge] = field(default_factory=list)
+    #: why this observation cannot be judged (the board's input was mistimed: a real-time
+    #: simulator that fell behind the wall clock); empty when it can
+    unjudged: str = ""
 
 
 class _Pin:

@@ -130,11 +130,14 @@ class DutyChange(NamedTuple):
 
 
 class TargetNote(NamedTuple):
-    """A reset, a trap, a reconnection: something the target says (mc -1: the target)."""
+    """A reset, a trap, a reconnection: something the target says (mc -1: the target).
+    `late_ns` > 0: the real-time simulator ran that far behind the wall clock, so the bytes
+    it took meanwhile entered its UART at slice times, not at their own (a late-input note)."""
 
     t_ns: int
     mc: int
     text: str
+    late_ns: int = 0
 
 
 @dataclass(slots=True)

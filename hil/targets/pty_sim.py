@@ -13,6 +13,7 @@ from __future__ import annotations
 import json
 import os
 import shlex
+import signal
 import subprocess
 import sys
 import threading
@@ -20,10 +21,19 @@ import time
 from collections import deque
 
 from hil import pins
-from hil.targets.base import PIN_EVENTS, SERIAL, PinLevel, StepInputs, StepOutputs, TargetError
+from hil.targets.base import (
+    PIN_EVENTS,
+    SERIAL,
+    PinLevel,
+    StepInputs,
+    StepOutputs,
+    TargetError,
+    TargetNote,
+)
 from hil.targets.serial_board import SerialBoardTarget
 
 START_TIMEOUT_S = 10.0
+SYNC_TIMEOUT_S = 5.0  # how long a clock request may wait for the simulator's answer
 
 
 def default_command() -> list[str]:
@@ -57,6 +67,28 @@ def parse_pin_line(line: str) -> tuple[str, int, int | None] | None:
     return pins.canonical(str(pin)), int(level), t
 
 
+def parse_late_line(line: str) -> tuple[int, int, int | None] | None:
+    """(t_ns, late_ns, sync) from the simulator's line saying it ran behind the wall clock
+    ({"t_ns": ..., "late_ns": ...}, sync None) or answering a clock request (SIGUSR1: the same
+    with "sync": n, late_ns 0 when on time); None if the line is neither."""
+    try:
+        obj = json.loads(line)
+    except ValueError:
+        return None
+    if not isinstance(obj, dict) or not isinstance(obj.get("late_ns"), int):
+        return None
+    sync = obj.get("sync")
+    return (int(obj.get("t_ns") or 0), int(obj["late_ns"]),
+            int(sync) if isinstance(sync, int) else None)
+
+
+def late_note(t_ns: int, late_ns: int) -> TargetNote:
+    """The note of a late-input report."""
+    return TargetNote(t_ns, -1, f"the real-time simulator ran {late_ns / 1e6:.1f} ms behind the "
+                                "wall clock: bytes it took meanwhile may be mistimed by as much "
+                                "(a loaded host)", late_ns)
+
+
 class PtySimTarget(SerialBoardTarget):
     """One simulated motor controller in real time, reached through its pty."""
 
@@ -68,6 +100,10 @@ class PtySimTarget(SerialBoardTarget):
         self.command = command or default_command()
         self.proc: subprocess.Popen | None = None
         self._pins: deque[tuple[int, str, int]] = deque()
+        self._late: deque[tuple[int, int]] = deque()  # (arrival, late_ns) of late reports
+        self._syncs = 0  # clock answers read
+        self._clock = threading.Condition()
+        self.engine_pid: int | None = None  # the process to ask for its clock (SIGUSR1)
         self._stdout_thread: threading.Thread | None = None
         self._stderr_tail: deque[str] = deque(maxlen=40)
 
@@ -89,8 +125,10 @@ class PtySimTarget(SerialBoardTarget):
         deadline = time.monotonic() + START_TIMEOUT_S
         first = self._first_line(deadline)
         try:
-            self.url = json.loads(first)["pty"]
-        except (ValueError, KeyError, TypeError) as e:
+            announced = json.loads(first)
+            self.url = announced["pty"]
+            self.engine_pid = announced.get("pid")
+        except (ValueError, KeyError, TypeError, AttributeError) as e:
             self._kill()
             raise TargetError(
                 f'{shlex.join(self.command)}: expected {{"pty": ...}} first, got {first!r} ({e})'
@@ -123,6 +161,37 @@ class PtySimTarget(SerialBoardTarget):
             if parsed is not None:
                 pin, level, _t = parsed
                 self._pins.append((self._now_ns(), pin, level))
+            elif (late := parse_late_line(line)) is not None:
+                _t, late_ns, sync = late
+                if late_ns:
+                    self._late.append((self._now_ns(), late_ns))
+                if sync is not None:
+                    with self._clock:
+                        self._syncs += 1
+                        self._clock.notify_all()
+
+    def late_input_ns(self, timeout_s: float = SYNC_TIMEOUT_S) -> int:
+        """The most the simulator ran behind the wall clock since the last call, up to now: it
+        is asked for its clock (SIGUSR1) and its answer awaited, so a simulator stopped by a
+        busy host at this very moment says so when it runs again (at least `timeout_s` late
+        if it does not answer in that time); 0 if it kept time. Reports a step took as notes
+        are not counted again."""
+        pid = self.engine_pid
+        if pid is not None and self.proc is not None and self.proc.poll() is None:
+            with self._clock:
+                seen = self._syncs
+                try:
+                    os.kill(pid, signal.SIGUSR1)
+                except ProcessLookupError:
+                    pass
+                else:
+                    if not self._clock.wait_for(lambda: self._syncs > seen, timeout_s):
+                        self._late.append((self._now_ns(), int(timeout_s * 1e9)))
+        late = self._late
+        worst = 0
+        while late:
+            worst = max(worst, late.popleft()[1])
+        return worst
 
     def _drain_stderr(self) -> None:
         assert self.proc is not None and self.proc.stderr is not None
@@ -143,6 +212,10 @@ class PtySimTarget(SerialBoardTarget):
         while pins:
             t, pin, level = pins.popleft()
             outputs.pins.append(PinLevel(min(t, until_ns), 0, pin, level))
+        late = self._late
+        while late:
+            t, late_ns = late.popleft()
+            outputs.notes.append(late_note(min(t, until_ns), late_ns))
 
     def _close_target(self) -> None:
         super()._close_target()

@@ -508,7 +508,7 @@ class Rig:
                 if self.observers:
                     self.observers.on_pin(t, self.mcs[i].name if i >= 0 else "board", pin, level)
         if out.notes:
-            for t, i, text in out.notes:
+            for t, i, text, _late in out.notes:
                 self.notes.append((t, i, text))
                 if self.observers:
                     self.observers.on_note(t, self.mcs[i].name if i >= 0 else "board", text)

@@ -143,6 +143,11 @@ class SerialBoardTarget(Target):
                 self._reconnect(f"write failed: {e}", port)
         raise TargetError(f"{self.description}: cannot write after reconnecting")
 
+    def late_input_ns(self) -> int:
+        """How far behind the wall clock the board took its input since the last call: 0,
+        a board's UART takes bytes as they come (the real-time simulator says otherwise)."""
+        return 0
+
     def write_schedule(self, schedule: Sequence[tuple[int, bytes]]) -> list[int]:
         """Write each `(offset_ns, data)` when its offset from now comes, in order; a write
         never goes sooner after the one before than planned (when one goes late, the later
