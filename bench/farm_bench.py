@@ -17,7 +17,9 @@ prints:
   holder's lock;
 * with --fuzz-rigs N (default 4; 0 skips it): a fuzz campaign over the farm (`hil fuzz
   --farm`) on one wall-paced simulated rig (pty-sim: the simulator in real time behind a
-  pty), then on N of them, in cases per second (the farm should scale: >= 3.5x on 4 rigs).
+  pty), then on N of them, in cases per second (the farm should scale: >= 3.5x on 4 rigs),
+  with the findings (each one false: the firmware is correct) and the cases not judged
+  because the simulator ran behind the wall clock (`--findings-out` keeps the findings).
 """
 
 from __future__ import annotations
@@ -188,7 +190,8 @@ def fuzz_scaling(rigs: int, cases_per_rig: int, batch: int, seed: int = 1,
                     for f in res.findings:
                         fh.write(json.dumps({"run": label, "seed": seed, **f.to_json(),
                                              "case": f.case, "history": f.history}) + "\n")
-            out[label] = {"rigs": n, "cases": res.cases, "failed": res.failed,
+            out[label] = {"rigs": n, "cases": res.cases, "unjudged": len(res.unjudged),
+                          "failed": res.failed,
                           "findings": sorted(_finding(f) for f in res.findings),
                           "wall_s": round(res.wall_s, 2),
                           "cases_per_s": round(res.cases / res.wall_s, 2)}

@@ -279,7 +279,7 @@ def run(cfg: Config) -> Result:
         total.restarts += r.restarts
         total.unjudged.update(r.unjudged)
         progress.set_postfix(findings=len(total.findings), refresh=False)
-        progress.update(sum(n for n, _ in r.counts.values()))
+        progress.update(sum(n for n, _ in r.counts.values()) + len(r.unjudged))
 
     if cfg.farm:
         _run_farm(cfg, batches, merge)
