@@ -232,6 +232,13 @@ def load(path: Path | str = CATALOG_PATH) -> Catalog:
         if not isinstance(v, int) or not 0 < v <= 32767:
             raise CatalogError(f"{path}: [protocol] {key} must be an integer 1..32767 (the "
                                "firmware keeps it in 16 bits)")
+    for key, top in (("mc_kp_default", 32767), ("mc_ki_default", 32767),
+                     ("mc_kd_default", 32767), ("mc_kvel_default", 2**31 - 1)):
+        v = consts.get(key)
+        low = 1 if key == "mc_kvel_default" else 0
+        if not isinstance(v, int) or not low <= v <= top:
+            raise CatalogError(f"{path}: [protocol] {key} must be an integer {low}..{top} (what "
+                               "the 'K'/'L' commands carry)")
     max_data = consts["max_rx_buff"] - 1
 
     statuses = tuple(

@@ -21,6 +21,11 @@ XTAL_HZ: int = int(_K["xtal_hz"])
 # dsPID's overload guard: more than this motor current for longer than this trips it (-30)
 MC_CURRENT_LIMIT_MA: int = int(_K["mc_current_limit_ma"])
 MC_CURRENT_LIMIT_MS: int = int(_K["mc_current_limit_ms"])
+# dsPID's speed loop at power-up, as 'K' (gains x 10000) and 'L' (Kvel) carry it
+MC_KP_DEFAULT: int = int(_K["mc_kp_default"])
+MC_KI_DEFAULT: int = int(_K["mc_ki_default"])
+MC_KD_DEFAULT: int = int(_K["mc_kd_default"])
+MC_KVEL_DEFAULT: int = int(_K["mc_kvel_default"])
 
 __all__ = [
     "BAUD",
@@ -31,6 +36,10 @@ __all__ = [
     "HEARTBEAT_PERIOD_US",
     "MC_CURRENT_LIMIT_MA",
     "MC_CURRENT_LIMIT_MS",
+    "MC_KD_DEFAULT",
+    "MC_KI_DEFAULT",
+    "MC_KP_DEFAULT",
+    "MC_KVEL_DEFAULT",
     "RX_TIMEOUT_TICKS",
     "TICK_US",
     "XTAL_HZ",

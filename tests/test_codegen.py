@@ -128,6 +128,14 @@ def test_dspid_limits_come_from_the_catalogue_alone() -> None:
     assert current["CURRENT_LIMIT_MA"] == "PROTO_MC_CURRENT_LIMIT_MA"
     assert current["CURRENT_LIMIT_MS"] == "PROTO_MC_CURRENT_LIMIT_MS"
     assert uart1["UART1_TX_BUF_SIZE"] == "PROTO_MC_TX_BUFFER_SIZE"
+    # the speed loop's power-up values, which a fuzz campaign puts back after every case
+    for key in ("kp", "ki", "kd"):
+        assert int(d[f"PROTO_MC_{key.upper()}_DEFAULT"]) == k[f"mc_{key}_default"]
+    assert d["PROTO_MC_KVEL_DEFAULT"] == f"{k['mc_kvel_default']}L"
+    control = defines((dspid / "control.h").read_text(encoding="utf-8"))
+    speed = defines((dspid / "speed.h").read_text(encoding="utf-8"))
+    assert control["CONTROL_KP_DEFAULT"] == "PROTO_MC_KP_DEFAULT"
+    assert speed["SPEED_KVEL_DEFAULT"] == "((int32_t)PROTO_MC_KVEL_DEFAULT)"
 
 
 def test_catalogue_rejects_a_reply_buffer_the_firmware_cannot_mask(tmp_path: Path) -> None:
@@ -141,6 +149,10 @@ def test_catalogue_rejects_a_reply_buffer_the_firmware_cannot_mask(tmp_path: Pat
     bad.write_text(text.replace("\nmc_current_limit_ma = 2500\n",
                                 "\nmc_current_limit_ma = 40000\n"), encoding="utf-8")
     with pytest.raises(CatalogError, match=r"mc_current_limit_ma must be an integer 1..32767"):
+        load(bad)
+    bad.write_text(text.replace("\nmc_kvel_default = 74634\n", "\nmc_kvel_default = 0\n"),
+                   encoding="utf-8")
+    with pytest.raises(CatalogError, match=r"mc_kvel_default must be an integer 1..2147483647"):
         load(bad)
 
 

@@ -25,6 +25,9 @@ from hil.fuzz.packets import PacketFactory
 from hil.fuzz.schedule import Planned, Segment
 from hil.targets.base import PINS, SERIAL, VIRTUAL_TIME
 from hil.targets.serial_board import SerialBoardTarget, check_schedule
+from protocol import Decoder, PacketEvent
+from protocol.constants import MC_KD_DEFAULT, MC_KI_DEFAULT, MC_KP_DEFAULT, MC_KVEL_DEFAULT
+from protocol.nodes import mc
 
 ID = ord("1")
 FAC = PacketFactory()
@@ -103,9 +106,15 @@ class _RecordingLink:
     late_ns = 0
 
 
+REST = (mc.Halt().encode(ID) + mc.SetGains(kp=MC_KP_DEFAULT, ki=MC_KI_DEFAULT,
+                                           kd=MC_KD_DEFAULT).encode(ID)
+        + mc.SetKvel(kvel=MC_KVEL_DEFAULT).encode(ID))
+
+
 def test_the_halt_after_a_case_is_the_last_write_of_its_schedule():
     """A client that runs late must not leave a fuzzed speed running into the overload guard:
-    the `H` is timed with the case's writes, at the end of its reply window."""
+    the `H` is timed with the case's writes, when the case is over; `K` and `L` with the
+    power-up speed loop go with it, so a fuzzed gain or Kvel does not outlive its case."""
     link = _RecordingLink()
     drv = WallDriver(link, ID, reply_timeout_ms=5)
     w = FAC.raw(ID, ord("W"), b"\x00\x10")
@@ -114,13 +123,13 @@ def test_the_halt_after_a_case_is_the_last_write_of_its_schedule():
     drv.run(Segment(0, 4_000_000, [Planned(case, None)]))  # type: ignore[arg-type]
     (plan,) = link.schedules
     assert plan[:-1] == [(0, w), (3_000_000, FAC.status_read(ID))]
-    assert plan[-1] == (4_000_000 + 5_000_000, FAC.raw(ID, ord("H"), b""))
+    assert plan[-1] == (4_000_000, REST)
     assert link.writes == []  # nothing after the schedule
     # a segment with nothing to send still ends with the halt, written on its own
     empty = Case(0, "quiet", [])
     empty.start_ns = 0
     drv.run(Segment(0, 1_000_000, [Planned(empty, None)]))  # type: ignore[arg-type]
-    assert link.writes == [FAC.raw(ID, ord("H"), b"")] and len(link.schedules) == 1
+    assert link.writes == [REST] and len(link.schedules) == 1
 
 
 def test_a_case_the_board_took_late_is_not_judged_and_its_status_is_read_again():
@@ -247,3 +256,42 @@ def test_a_board_that_answers_under_no_known_id_is_refused_with_the_reason(dspid
     again = SerialDriver(dspid_pty, node_id=ord("2"))
     assert again.open().version == b"dsPID 1.0.0 dsPIC30F4012"
     again.close()
+
+
+def _status_reads(port: SerialBoardTarget, seconds: float) -> list[int]:
+    """The board's status, read with `e` every 0.2 s for `seconds`."""
+    out = []
+    for _ in range(int(seconds / 0.2)):
+        time.sleep(0.2)
+        port.received()
+        port.write(FAC.status_read(ID))
+        time.sleep(0.05)
+        dec = Decoder()
+        replies = [ev for _t, chunk in port.received() for ev in dec.feed(chunk)
+                   if isinstance(ev, PacketEvent) and ev.cmd == ord("e")]
+        out.extend(int.from_bytes(ev.data, "big", signed=True) for ev in replies[:1])
+    return out
+
+
+def test_the_rest_after_a_case_undoes_a_fuzzed_kvel_that_would_trip_the_overload_guard(
+        dspid_pty):
+    """A fuzzed `L` of 2^31-1 then a `W`: with `H` alone the loop chatters at full current and
+    the guard latches -30 about half a second later (what a case without any `W` then read);
+    the driver's rest (H, then K and L with the power-up values) leaves the status at 0."""
+    port = SerialBoardTarget(dspid_pty)
+    port.open()
+    try:
+        drv = WallDriver(port, ID, reply_timeout_ms=port.reply_timeout_ms)
+        drv.bring_up()
+        wild = FAC.raw(ID, ord("L"), (2**31 - 1).to_bytes(4, "big")) + mc.SetSpeed(
+            speed=300).encode(ID)
+        port.write(wild)
+        time.sleep(0.06)
+        port.write(mc.Halt().encode(ID))
+        assert -30 in _status_reads(port, 1.6)  # the scenario does trip the guard
+        port.write(wild)
+        time.sleep(0.06)
+        port.write(REST)
+        assert _status_reads(port, 1.6) == [0] * 8  # eight reads, all answered 0
+    finally:
+        port.close()

@@ -25,6 +25,10 @@
 #define PROTO_MC_CURRENT_LIMIT_MA 2500
 #define PROTO_MC_CURRENT_LIMIT_MS 500
 #define PROTO_MC_TX_BUFFER_SIZE 256u
+#define PROTO_MC_KP_DEFAULT 8000
+#define PROTO_MC_KI_DEFAULT 100
+#define PROTO_MC_KD_DEFAULT 0
+#define PROTO_MC_KVEL_DEFAULT 74634L
 #define PROTO_LEN_ANY (-1)
 
 /* Status codes (latched in the node's status variable until read with 'e'). */

@@ -30,12 +30,12 @@
  */
 #define CONTROL_ERROR_SHIFT 3
 
-/* Default speed-PID gains, K x 10000 as the 'K' command carries them; tuned on the
- * fixtures/plants models: the seed's 50 -> 300 -> 50 mm/s step follows both ramps with a few
- * percent overshoot. */
-#define CONTROL_KP_DEFAULT 8000
-#define CONTROL_KI_DEFAULT 100
-#define CONTROL_KD_DEFAULT 0
+/* Default speed-PID gains, K x 10000 as the 'K' command carries them (the catalogue's
+ * mc_k?_default, so a host can put them back); tuned on the fixtures/plants models: the seed's
+ * 50 -> 300 -> 50 mm/s step follows both ramps with a few percent overshoot. */
+#define CONTROL_KP_DEFAULT PROTO_MC_KP_DEFAULT
+#define CONTROL_KI_DEFAULT PROTO_MC_KI_DEFAULT
+#define CONTROL_KD_DEFAULT PROTO_MC_KD_DEFAULT
 
 typedef struct {
     volatile uint8_t enabled;     /* left start-up (CN5 seen asserted) */

@@ -24,9 +24,17 @@
 /* The Rino wheel: pi x 58 mm / (300 cpr x 4 x 30:1) = 0.005061455 mm per count, in picometres
  * (docs/dspid.md "Speed"; the Python side: hil/odometry.py mm_per_count, checked against it). */
 #define SPEED_RINO_PM_PER_COUNT 5061455LL
-/* mm/s = Kvel / period[TMR2 ticks]: Kvel = mm per period * TMR2 ticks per second = 74634. */
-#define SPEED_KVEL_DEFAULT ((int32_t)((SPEED_COUNTS_PER_PERIOD * SPEED_RINO_PM_PER_COUNT * \
-                                       (long long)SPEED_TMR2_HZ + 500000000LL) / 1000000000LL))
+/* mm/s = Kvel / period[TMR2 ticks]: Kvel = mm per period * TMR2 ticks per second = 74634,
+ * the catalogue's mc_kvel_default (what 'L' puts back); checked here against the geometry. */
+#define SPEED_KVEL_GEOMETRY ((int32_t)((SPEED_COUNTS_PER_PERIOD * SPEED_RINO_PM_PER_COUNT * \
+                                        (long long)SPEED_TMR2_HZ + 500000000LL) / 1000000000LL))
+#define SPEED_KVEL_DEFAULT ((int32_t)PROTO_MC_KVEL_DEFAULT)
+/* XC16 compiles as gnu99 (no _Static_assert); checked on the host's C11. */
+#if defined(__STDC_VERSION__) && __STDC_VERSION__ >= 201112L && !defined(__XC16__) && \
+    !defined(__C30__)
+_Static_assert(SPEED_KVEL_GEOMETRY == SPEED_KVEL_DEFAULT,
+               "the catalogue's mc_kvel_default is not the Rino wheel's Kvel");
+#endif
 /* Windows without an edge before the wheel reads 0: < one TMR2 wrap (17.78 ms); the slowest
  * speed still measured is Kvel / (16 ms * 3686.4 ticks/ms), about 1.3 mm/s. */
 #define SPEED_TIMEOUT_MS 16

@@ -31,6 +31,8 @@ from hil.sim import link as v1
 from hil.targets.base import TargetError
 from protocol import BAUD, Decoder, PacketEvent
 from protocol.catalog import default as _catalog
+from protocol.constants import MC_KD_DEFAULT, MC_KI_DEFAULT, MC_KP_DEFAULT, MC_KVEL_DEFAULT
+from protocol.nodes import mc
 
 if TYPE_CHECKING:
     from hil.engine.session import NodeHandle
@@ -308,8 +310,10 @@ class WallDriver:
     * a case's replies are read until the supervisor's reply timeout has passed after the last
       one was due (`reply_timeout_ms` of the target), so they do not leak into the next case;
     * the board has a motor: `H` after every case stops what a fuzzed `W` started before the
-      overload guard (-30 after 500 ms over the limit) can trip; it is the last write of the
-      case's schedule, at the end of its reply window, so it is timed next to the port too;
+      overload guard (-30 after 500 ms over the limit) can trip, and `K`/`L` with the
+      catalogue's power-up gains and Kvel undo a fuzzed speed loop (an unstable one trips the
+      guard too); they are the last write of the case's schedule, when the case is over, so
+      they are timed next to the port too;
     * a real-time simulator that fell behind the wall clock during a case (on a loaded host)
       took the case's bytes at its slice times, not at theirs, so pauses moved by as much: it
       says so (`late_input_ns`, asked after the case's reply window), and beyond the model's
@@ -337,10 +341,15 @@ class WallDriver:
         # (USB adapter and host scheduling on top of line time)
         self.latency_ns = reply_timeout_ms * MS
         self.byte_ns = LineTiming(int(_C_FCY), baud).byte_ns
-        # `H` after every case: a fuzzed speed runs for one case and its reply timeout at most
-        # (under 100 ms), never the overload guard's 500 ms, so no -30 can latch on a board
-        # with a motor; H has no reply and latches nothing
-        self._halt = PacketFactory.raw(node_id, ord("H"), b"")
+        # `H` after every case: a fuzzed speed runs for one case at most (under 100 ms), never
+        # the overload guard's 500 ms; and the speed loop's power-up gains and Kvel with it, so
+        # a fuzzed `K` or `L` (a Kvel of 2^31-1 makes the loop unstable: the wheel chatters
+        # at full current after the next `W` and trips the guard half a second later) does
+        # not outlive its case either. None has a reply or latches anything.
+        self._rest = (mc.Halt().encode(node_id)
+                      + mc.SetGains(kp=MC_KP_DEFAULT, ki=MC_KI_DEFAULT,
+                                    kd=MC_KD_DEFAULT).encode(node_id)
+                      + mc.SetKvel(kvel=MC_KVEL_DEFAULT).encode(node_id))
 
     def bring_up(self) -> bytes:
         """Find the board under its ID (or give it the ID from the start-up ID), learn its
@@ -360,7 +369,7 @@ class WallDriver:
                 f"{self.latency_ns // MS} ms, {self.BRING_UP_TRIES} tries each: is it powered, "
                 f"on this port at {self.baud} baud, with its chip select (CN5) and TX enable "
                 f"(INT1) tied high? Or give its ID with --id (docs/fuzzing.md \"A real board\")")
-        self.link.write(self._halt)  # a wheel an earlier campaign left turning stops
+        self.link.write(self._rest)  # a wheel an earlier campaign left turning stops
         if self._ask(fac.status_read(me), me, ord("e")) is None:
             raise TargetUnavailable(f"{self.where}: the board answered `R` as {chr(me)!r} but "
                                     f"not `e` (docs/fuzzing.md \"A real board\")")
@@ -414,12 +423,14 @@ class WallDriver:
                 while (now := link.now_ns) < base + first:
                     self._read(obs, base)
                     time.sleep(min(0.0005, (base + first - now) / 1e9))
-                # the `H` goes in the schedule too, when the replies are over: timed next to
-                # the port like the case's writes, so a client that runs late cannot leave a
-                # fuzzed speed running into the overload guard
-                halt_at = max(seg.end_ns + self.latency_ns, writes[-1][0])
+                # the `H` goes in the schedule too, when the case is over (its replies are
+                # sent by then; the window for late ones is still open, and H, K and L add
+                # none): timed next to the port like the case's writes, so a client that runs
+                # late cannot leave a fuzzed speed running into the overload guard, and their
+                # line time is over before the next case starts
+                halt_at = max(seg.end_ns, writes[-1][0])
                 sent = link.write_schedule([(t - first, data) for t, data in writes]
-                                           + [(halt_at - first, self._halt)])
+                                           + [(halt_at - first, self._rest)])
                 # the plan starts where its first write went out on the link's clock (a
                 # query to a rig of the farm arrives when it arrives): the replies are
                 # timed from there, and `late` is what the link's side added after it
@@ -431,7 +442,7 @@ class WallDriver:
                 self._read(obs, base)
                 time.sleep(0.0005)
             if not writes:
-                link.write(self._halt)
+                link.write(self._rest)
             self._read(obs, base)
             behind = link.late_input_ns()
             if behind > LINK_JITTER_NS:  # more than the model lets a pause move
