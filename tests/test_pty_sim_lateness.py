@@ -194,3 +194,29 @@ def test_a_campaign_does_not_judge_the_cases_the_simulator_ran_late_in(stalls, t
     why = next(iter(result.unjudged.values()))
     assert "ms behind the wall clock" in why and "not judged" in table
     assert result.to_json()["unjudged"][0]["why"] == why
+
+
+def _engine_nice(env: dict[str, str]) -> tuple[int, int]:
+    """(nice of this process, nice of a real-time engine started under `env`)."""
+    proc = subprocess.Popen([sys.executable, "-m", "hil.cli", "sim", "dspid", "--realtime",
+                             "--pty"], stdout=subprocess.PIPE, text=True, env=env)
+    try:
+        assert proc.stdout is not None
+        pid = json.loads(proc.stdout.readline())["pid"]
+        return os.getpriority(os.PRIO_PROCESS, 0), os.getpriority(os.PRIO_PROCESS, pid)
+    finally:
+        proc.terminate()
+        proc.wait(timeout=20)
+
+
+def test_the_real_time_engine_asks_for_a_higher_priority_and_can_be_told_not_to():
+    mine, engine = _engine_nice(dict(os.environ))
+    try:  # can this user raise a priority at all (root, or RLIMIT_NICE)?
+        os.setpriority(os.PRIO_PROCESS, 0, mine - 1)
+        os.setpriority(os.PRIO_PROCESS, 0, mine)
+        allowed = True
+    except PermissionError:
+        allowed = False
+    assert engine == (min(mine, -10) if allowed else mine)
+    _mine, engine = _engine_nice({**os.environ, "HIL_REALTIME_NICE": str(mine)})
+    assert engine == mine  # asked to keep the priority it was given

@@ -30,6 +30,7 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <sys/resource.h>
 #include <termios.h>
 #include <time.h>
 #include <unistd.h>
@@ -148,6 +149,21 @@ static void emit(engine_t *e, FILE *out)
         stop = 1;
 }
 
+/* Keep time on a busy host: the process asks for nice REALTIME_NICE (or $HIL_REALTIME_NICE),
+ * which the host grants to root or under RLIMIT_NICE; otherwise it stays at the priority it
+ * was given, and its late reports show what that costs. Never lowers a priority given. */
+#define REALTIME_NICE (-10)
+
+static void raise_priority(void)
+{
+    const char *env = getenv("HIL_REALTIME_NICE");
+    int want = env != NULL && *env != '\0' ? atoi(env) : REALTIME_NICE;
+    errno = 0;
+    int now = getpriority(PRIO_PROCESS, 0);
+    if (errno == 0 && want < now)
+        (void)setpriority(PRIO_PROCESS, 0, want);
+}
+
 /* How late the slice ending at `target` starts, at wall time `w`: reported beyond LATE_NS. */
 static void report_lateness(const engine_t *e, uint64_t w, uint64_t target, FILE *out)
 {
@@ -180,6 +196,7 @@ int engine_realtime(engine_t *e, int use_pty, FILE *out)
     }
     if (use_pty && open_pty(out) != 0)
         return 2;
+    raise_priority();
     clock_gettime(CLOCK_MONOTONIC, &wall0);
     bus_t *b = &e->buses[0];
     emit(e, out);
