@@ -249,7 +249,8 @@ def main() -> int:
         print(f"fuzz over the farm, wall-paced pty-sim rigs: 1 rig {f['one']['cases_per_s']} "
               f"cases/s, {f['all']['rigs']} rigs {f['all']['cases_per_s']} cases/s: "
               f"{f['speed_up']}x (target >= 3.5x on 4); findings {f['one']['failed']} / "
-              f"{f['all']['failed']} {f['one']['findings'] + f['all']['findings']}")
+              f"{f['all']['failed']} {f['one']['findings'] + f['all']['findings']}; not judged "
+              f"(the simulator late) {f['one']['unjudged']} / {f['all']['unjudged']}")
     return 0
 
 

@@ -9,6 +9,7 @@ import sys
 import threading
 from pathlib import Path
 
+from hil import interrupts
 from hil.cli_types import non_negative_int, out_folder_problem
 from hil.demo import DEFAULT_OUT, ROBOT_SIDE_MM, run, write_report
 from hil.engine.bench import BenchError
@@ -136,11 +137,17 @@ def _closes_capture_on_sigterm(cmd):
         if threading.current_thread() is not threading.main_thread():
             return cmd(args)
 
+        # Both interrupts wait for the end of a capture file's write (hil/interrupts.py), so
+        # the file is whole when the run's `finally` closes it
         def on_term(signum, frame):
             signal.signal(signal.SIGTERM, signal.SIG_IGN)
-            raise _Terminated()
+            interrupts.interrupt(_Terminated())
+
+        def on_int(signum, frame):
+            interrupts.interrupt(KeyboardInterrupt())
 
         old = signal.signal(signal.SIGTERM, on_term)
+        old_int = signal.signal(signal.SIGINT, on_int)
         try:
             return cmd(args)
         except _Terminated:
@@ -152,6 +159,7 @@ def _closes_capture_on_sigterm(cmd):
             return 143
         finally:
             signal.signal(signal.SIGTERM, old)
+            signal.signal(signal.SIGINT, old_int)
 
     return wrapped
 

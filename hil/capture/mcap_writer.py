@@ -25,6 +25,7 @@ from typing import BinaryIO
 import zstandard
 
 from hil.capture import mcap_format as fmt
+from hil.interrupts import critical
 
 DEFAULT_CHUNK_SIZE = 32 * 1024
 DEFAULT_MAX_CHUNK_AGE_S = 0.5
@@ -89,7 +90,8 @@ class McapWriter:
         # [channel id] -> sequence of its last message written = its messages written so far.
         self._sequence: list[int] = [0]
         self.late_messages = 0
-        self._write(fmt.MAGIC + fmt.header(profile, library))
+        with critical():
+            self._write(fmt.MAGIC + fmt.header(profile, library))
 
     def _write(self, data: bytes) -> None:
         self._f.write(data)
@@ -136,7 +138,12 @@ class McapWriter:
 
     def _release(self, up_to: int | None) -> None:
         """Write the held messages with a log time <= up_to (all of them for None), in
-        log-time order (the order given among equal times)."""
+        log-time order (the order given among equal times); not cut by Ctrl-C or SIGTERM
+        (hil/interrupts.py: the counts, offsets and bytes stay in step)."""
+        with critical():
+            self._release_now(up_to)
+
+    def _release_now(self, up_to: int | None) -> None:
         pending = self._pending
         pending.sort(key=_log_time)
         n = len(pending) if up_to is None else bisect_right(pending, up_to, key=_log_time)
@@ -187,11 +194,12 @@ class McapWriter:
     def add_metadata(self, name: str, values: dict[str, str]) -> None:
         """Write a Metadata record (outside chunks, as the spec requires; the messages in the
         reorder window stay there)."""
-        self._close_chunk()
-        rec = fmt.metadata(name, values)
-        self._s.metadata_index.append((self._pos, len(rec), name))
-        self._write(rec)
-        self._f.flush()
+        with critical():
+            self._close_chunk()
+            rec = fmt.metadata(name, values)
+            self._s.metadata_index.append((self._pos, len(rec), name))
+            self._write(rec)
+            self._f.flush()
 
     def flush(self) -> None:
         """Write every message held in the reorder window, close the open chunk (if it holds a
@@ -201,7 +209,12 @@ class McapWriter:
         self._close_chunk()
 
     def _close_chunk(self) -> None:
-        """Close the open chunk (if it holds a message), write it out and flush the file."""
+        """Close the open chunk (if it holds a message), write it out and flush the file; not
+        cut by Ctrl-C or SIGTERM."""
+        with critical():
+            self._close_chunk_now()
+
+    def _close_chunk_now(self) -> None:
         if not self._index:
             # Schema and channel records alone wait for the chunk of their first message.
             self._f.flush()
@@ -264,6 +277,10 @@ class McapWriter:
         """Write the last chunk, DataEnd, the summary and the footer."""
         if self._finished:
             return
+        with critical():
+            self._finish_now()
+
+    def _finish_now(self) -> None:
         self.flush()
         if self._body:
             # Channels registered after the last message: valid outside chunks too.
