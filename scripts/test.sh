@@ -32,6 +32,12 @@ echo "== libFuzzer on the receive path (ASan+UBSan), a short run from the corpus
 make -s -C firmware fuzz-run FUZZ_SECONDS="${FUZZ_SECONDS:-15}"
 
 echo "== pytest"
+# One worker per core (pytest-xdist), each test file whole on one worker (its module fixtures
+# set up once): the wall-clock tests mostly wait, the simulator-bound ones use the cores
+# meanwhile. Arguments replace this (`scripts/test.sh -n0 -x` runs in one process).
+if [ $# -eq 0 ]; then
+    set -- -n "$(nproc)" --dist loadfile
+fi
 $py -m pytest "$@"
 
 echo "== firmware-on-the-engine tests again, on the ASan+UBSan build"

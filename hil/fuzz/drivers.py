@@ -377,9 +377,15 @@ class WallDriver:
 
     def _ask(self, request: bytes, node_id: int, cmd: int) -> bytes | None:
         """Write a request and wait up to the reply timeout for its reply (a few tries: a
-        board just opened may miss the first); its data, or None."""
+        board just opened may miss the first; a try the board took late, a real-time
+        simulator behind the wall clock, does not count); its data, or None."""
         link = self.link
-        for _ in range(self.BRING_UP_TRIES):
+        tries = late = 0
+        while tries < self.BRING_UP_TRIES:
+            if link.late_input_ns() > LINK_JITTER_NS and late < RESYNC_TRIES:
+                late += 1  # the last try's silence says nothing of the board
+            else:
+                tries += 1
             link.received()  # what came before is no reply to this
             link.write(request)
             dec = Decoder()
