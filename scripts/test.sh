@@ -41,7 +41,7 @@ fi
 $py -m pytest "$@"
 
 echo "== firmware-on-the-engine tests again, on the ASan+UBSan build"
-HIL_BUILD=build/asan $py -m pytest -q tests/test_vmcu_link.py tests/test_vmcu_crash.py \
+HIL_BUILD=build/asan $py -m pytest -q -n "$(nproc)" --dist loadfile tests/test_vmcu_link.py tests/test_vmcu_crash.py \
     tests/test_dspid_startup.py tests/test_dspid_commands.py tests/test_dspid_receive_errors.py \
     tests/test_dspid_safety.py tests/test_closed_loop.py tests/test_engine_sync.py \
     tests/test_engine_plant.py tests/test_engine_kinematics.py tests/test_robot.py \

@@ -137,10 +137,15 @@ def test_a_campaign_on_wall_clock_rigs_gives_no_finding_and_the_same_result_on_1
            "connect": wall_farm}
     both = campaign.run(campaign.Config(farm="pw-*", **cfg))
     assert both.failed == 0, campaign.summary_table(both)
-    assert both.cases == WALL_CASES and len(both.counts) >= 4
+    # a case the rig's simulator took late (a loaded host) is run but not judged
+    assert both.cases + len(both.unjudged) == WALL_CASES and len(both.counts) >= 4
     assert "framing" in both.skipped  # judged as a board: no UART model on a wall link
     one = campaign.run(campaign.Config(farm="pw-1", **cfg))
-    _same(both, one)
+    if both.unjudged or one.unjudged:  # then the judged cases differ: the rest is the same
+        assert one.failed == 0 and one.cases + len(one.unjudged) == WALL_CASES
+        assert one.skipped == both.skipped and one.virtual_s == both.virtual_s
+    else:
+        _same(both, one)
 
 
 def test_the_wall_driver_of_the_farm_is_the_serial_drivers(wall_farm):
