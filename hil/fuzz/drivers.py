@@ -444,9 +444,10 @@ class WallDriver:
                 late = max(0, *(s - base - t
                                 for s, (t, _d) in zip(sent[:len(writes)], writes, strict=True)))
             end = base + seg.end_ns + late + self.latency_ns
-            while link.now_ns < end:
-                self._read(obs, base)
-                time.sleep(0.0005)
+            # the link stamps what it reads (a rig of the farm with its own clock), so one
+            # read at the end of the reply window gets it all: no query per millisecond
+            while (now := link.now_ns) < end:
+                time.sleep(min(0.005, (end - now) / 1e9))
             if not writes:
                 link.write(self._rest)
             self._read(obs, base)
