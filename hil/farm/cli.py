@@ -35,7 +35,7 @@ from hil.farm.config import (
     connect_endpoints,
     open_session,
 )
-from hil.targets.base import Target
+from hil.targets.base import Target, TargetError
 from protocol.directions import SHORT
 
 
@@ -141,6 +141,14 @@ def _err(msg: str) -> None:
     print(f"hil farm: {msg}", file=sys.stderr)
 
 
+def _failed(cmd: str, e: Exception) -> int:
+    """Say why `hil farm CMD` failed; its exit status: 1 when the farm refused or did not
+    answer (a FarmError, a TargetError), 2 for bad input or configuration (ValueError, of
+    which FarmConfigError is one)."""
+    _err(f"{cmd}: {e}")
+    return 1 if isinstance(e, TargetError) else 2
+
+
 def make_served_target(spec: str, *, bench: str | None = None, mcs: int = 1,
                        firmware: str = "dspid", timing: str = "") -> Callable[[], Target]:
     """A factory of the target `hil farm serve --target` names (a simulated rig behind the
@@ -190,9 +198,8 @@ def _serve(args: argparse.Namespace) -> int:
             [] if args.connect else [DEFAULT_ENDPOINT])
         session = open_session("peer", listen=listen, connect=args.connect or [],
                                security=_security(args))
-    except (ValueError, FarmConfigError) as e:
-        _err(f"serve: {e}")
-        return 2
+    except ValueError as e:
+        return _failed("serve", e)
     stop = _Stop()
     server = FarmServer(session)
     try:
@@ -212,8 +219,7 @@ def _router(args: argparse.Namespace) -> int:
     try:
         session = open_session("router", listen=listen, security=_security(args))
     except FarmConfigError as e:
-        _err(f"router: {e}")
-        return 2
+        return _failed("router", e)
     stop = _Stop()
     print(json.dumps({"router": listen, "pid": os.getpid()}), flush=True)
     stop.event.wait()
@@ -233,8 +239,7 @@ def _ls(args: argparse.Namespace) -> int:
     try:
         rigs = list_rigs(_client(args))
     except FarmConfigError as e:
-        _err(f"ls: {e}")
-        return 2
+        return _failed("ls", e)
     if args.json:
         print(json.dumps(rigs, indent=1, default=str))
         return 0
@@ -266,12 +271,8 @@ def _lock(args: argparse.Namespace) -> int:
         session = _client(args)
         lock = Lock(session, args.rig, owner=args.owner, lease_s=args.lease)
         lock.acquire(args.wait)
-    except (ValueError, FarmConfigError) as e:
-        _err(f"lock: {e}")
-        return 2
-    except FarmError as e:
-        _err(f"lock: {e}")
-        return 1
+    except (ValueError, FarmError) as e:
+        return _failed("lock", e)
     token = f"{args.rig}={lock.token}"
     try:
         if cmd:
@@ -311,12 +312,8 @@ def _unlock(args: argparse.Namespace) -> int:
         query(session, keys.lock(args.rig), {"op": "release", "token": token})
         print(f"{args.rig}: released")
         return 0
-    except (ValueError, FarmConfigError) as e:
-        _err(f"unlock: {e}")
-        return 2
-    except FarmError as e:
-        _err(f"unlock: {e}")
-        return 1
+    except (ValueError, FarmError) as e:
+        return _failed("unlock", e)
 
 
 def _watch(args: argparse.Namespace) -> int:
@@ -339,9 +336,8 @@ def _watch(args: argparse.Namespace) -> int:
 
         watch = Watch(session, args.rig, streams, on_message=show,
                       on_gap=lambda s, msg: _err(f"watch: {msg}"))
-    except (ValueError, FarmConfigError) as e:
-        _err(f"watch: {e}")
-        return 2
+    except ValueError as e:
+        return _failed("watch", e)
     stop = _Stop()
     stop.event.wait(args.seconds or None)
     watch.close()
@@ -369,12 +365,8 @@ def _record(args: argparse.Namespace, streams: list[str]) -> int:
         session = _client(args)
         stop = _Stop()
         cap = FarmCapture(session, args.rig, out, streams=tuple(streams))
-    except (ValueError, FarmConfigError) as e:
-        _err(f"watch: {e}")
-        return 2
-    except FarmError as e:
-        _err(f"watch: {e}")
-        return 1
+    except (ValueError, FarmError) as e:
+        return _failed("watch", e)
     except OSError as e:
         _err(f"watch: -o {out}: {e.strerror or e}")
         return 2

@@ -192,25 +192,25 @@ class SteppedSim(Target):
 
     def hold_main(self, mc: int, t0_ns: int, t1_ns: int) -> None:
         """Starve a controller's main loop during [t0, t1) (applied with the next step)."""
+        self._node(mc, "main stall").hold_main(t0_ns, t1_ns)
+
+    def _node(self, mc: int, what: str):
+        """Controller `mc`'s node of the open session (ValueError naming `what` if none)."""
         assert self.session is not None
-        _check_mc(mc, self.mc_count, "main stall")
-        self.session.nodes[mc].hold_main(t0_ns, t1_ns)
+        _check_mc(mc, self.mc_count, what)
+        return self.session.nodes[mc]
 
     def _read_var(self, mc: int, name: str) -> int:
-        assert self.session is not None
-        _check_mc(mc, self.mc_count, "read_var")
         try:
-            return self.session.nodes[mc].read_var(name)
+            return self._node(mc, "read_var").read_var(name)
         except SimCrashed as e:
             raise TargetError(str(e)) from e
 
     def read_sfr(self, mc: int, name: str) -> int:
         """A register (or REG.FIELD) of one controller, read without side effects (the
         bring-up's light sensor reads the LED latch LATE at power-on: docs/farm.md)."""
-        assert self.session is not None
-        _check_mc(mc, self.mc_count, "read_sfr")
         try:
-            return self.session.nodes[mc].read_sfr(name)
+            return self._node(mc, "read_sfr").read_sfr(name)
         except SimCrashed as e:
             raise TargetError(str(e)) from e
 
