@@ -3,6 +3,7 @@ exit status 2 and no traceback; a failed command leaves the user's files as they
 
 from __future__ import annotations
 
+import json
 import os
 import socket
 import struct
@@ -108,6 +109,18 @@ def test_run_with_an_unknown_target_lists_the_valid_ones():
 
 def test_fuzz_with_an_unknown_target_lists_the_valid_ones():
     refused(hil("fuzz", "--target", "bogus", "--cases", "1"), "'bogus'", "sim", "serial:PORT")
+
+
+def test_fuzz_on_the_real_time_simulator_runs_as_on_a_board():
+    """`hil fuzz --target pty-sim` is among the listed targets and runs: the simulator
+    started for the campaign, driven as a board (no UART-model faults)."""
+    refused(hil("fuzz", "--target", "bogus", "--cases", "1"), "pty-sim")
+    p = hil("fuzz", "--target", "pty-sim", "--cases", "4", "--seed", "3", "--json",
+            "--no-minimise")
+    assert p.returncode == 0, p.stderr
+    out = json.loads(p.stdout)
+    assert out["target"].startswith("pty-sim") and out["failed"] == 0
+    assert out["cases"] + len(out["unjudged"]) == 4 and "framing" in out["skipped"]
 
 
 @pytest.mark.parametrize("target", ["/dev/nonexistent", "serial:/dev/nonexistent"])
