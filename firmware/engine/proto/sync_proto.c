@@ -7,7 +7,8 @@
  *   proc   one process per node; a barrier in shared memory at every quantum boundary
  *          (spinning briefly, then sleeping on a futex)
  *
- *   sync_proto MODE NODE.so NODES QUANTUM_NS SECONDS   prints "MODE nodes Q: x real time"
+ *   sync_proto MODE NODE.so NODES QUANTUM_NS SECONDS [zero|timed]
+ *                                     prints "MODE nodes Q: x real time" (default zero-time)
  *
  * Every node runs the firmware free, its encoder turning at 120 counts per ms and a 1 ms
  * heartbeat on INT0, chip select and TX enable high: no data crosses between the nodes, so
@@ -88,11 +89,26 @@ static const vmcu_node_api_t *load(const char *path)
     return dlsym(dl, "vmcu_node");
 }
 
+static int timed; /* the time model of every node (docs/vmcu.md "Time") */
+
+/* The TIMING request with the default cost table (docs/vmcu.md, "The per-MCU messages"). */
+static void set_timing(pnode_t *n)
+{
+    static const uint16_t costs[7] = {4, 1, 1, 4, 3, 0, 0};
+    uint8_t p[23] = {(uint8_t)timed};
+    for (unsigned i = 0; i < 7; i++) {
+        p[1 + 2 * i] = (uint8_t)costs[i];
+        p[2 + 2 * i] = (uint8_t)(costs[i] >> 8);
+    }
+    n->api->request(0x0E, p, sizeof p);
+}
+
 static void setup(pnode_t *n, const char *path, uint64_t seconds_ns)
 {
     n->api = load(path);
     n->env = (vmcu_node_env_t){.yield = on_yield, .died = on_died, .ctx = n};
     n->api->init(&n->env);
+    set_timing(n);
     n->api->pin_preset(n->api->pin("cs"), 1);
     n->api->pin_preset(n->api->pin("txen"), 1);
     coro_init(&n->coro, 1u << 20, entry, n);
@@ -198,10 +214,13 @@ static double run_coro(const char *path, unsigned count, uint64_t q, uint64_t en
 
 int main(int argc, char **argv)
 {
-    if (argc != 6) {
-        fprintf(stderr, "usage: %s coro|proc NODE.so NODES QUANTUM_NS SECONDS\n", argv[0]);
+    if (argc != 6 && !(argc == 7 && (strcmp(argv[6], "zero") == 0 ||
+                                     strcmp(argv[6], "timed") == 0))) {
+        fprintf(stderr, "usage: %s coro|proc NODE.so NODES QUANTUM_NS SECONDS [zero|timed]\n",
+                argv[0]);
         return 2;
     }
+    timed = argc == 7 && strcmp(argv[6], "timed") == 0;
     unsigned count = (unsigned)atoi(argv[3]);
     uint64_t q = strtoull(argv[4], NULL, 10);
     double seconds = atof(argv[5]);
