@@ -50,10 +50,9 @@ PROGRAMS += $(BUILD)/nodes/dspid.so
 # A board flashed with an older image (the bring-up station's `wrong_firmware` fault,
 # docs/bringup.md): dspid.so with another version string, nothing else changed.
 DSPID_OLD_VERSION := dsPID 0.9.0 dsPIC30F4012
-$(BUILD)/nodeobj/dspid_v0_9/commands.o: dspid/commands.c dspid/version.h
-	@mkdir -p $(dir $@)
-	$(HOSTCC) $(CFLAGS) $(VMCU_POINT_FLAGS) $(CPPFLAGS_dspid) \
-	    '-DDSPID_VERSION="$(DSPID_OLD_VERSION)"' -c $< -o $@
+$(BUILD)/nodeobj/dspid_v0_9/commands.o: dspid/commands.c dspid/version.h $(VMCU_POINTS) \
+                                         $(VMCU_COSTS)
+	$(call vmcu_points_compile,timed,$(VMCU_POINT_FLAGS) '-DDSPID_VERSION="$(DSPID_OLD_VERSION)"')
 $(BUILD)/nodeobj/dspid_v0_9.fw.o: $(filter-out $(BUILD)/nodeobj/dspid/commands.o,$(DSPID_NODE_FW_OBJS)) \
                                   $(BUILD)/nodeobj/dspid_v0_9/commands.o
 	$(vmcu_firmware_object)

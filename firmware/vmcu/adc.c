@@ -222,15 +222,15 @@ static void show_status(vmcu_adc_t *a)
 
 static void schedule(vmcu_adc_t *a)
 {
-    a->src.next = VMCU_NEVER;
+    vmcu_source_at(&a->src, VMCU_NEVER);
     if (a->continuous) {
         if (vmcu_irq_flag(a->irq))
             return;
         unsigned n = smpi1(a);
         uint64_t k = a->done_k + (n - 1 - a->done_k % n);
-        a->src.next = completion(a, k);
+        vmcu_source_at(&a->src, completion(a, k));
     } else if (a->state == 2 || (a->state == 1 && a->t_conv != VMCU_NEVER)) {
-        a->src.next = a->t_conv;
+        vmcu_source_at(&a->src, a->t_conv);
     }
 }
 
@@ -364,7 +364,7 @@ static void adc_reset(void *ctx)
     a->inflight_k = -1;
     a->memo_now = VMCU_NEVER;
     a->memo_vin = a->memo_vneg = a->memo_span = a->memo_code = 0; /* span 0 converts to 0 */
-    a->src.next = VMCU_NEVER;
+    vmcu_source_at(&a->src, VMCU_NEVER);
 }
 
 void vmcu_adc_attach(vmcu_adc_t *a, uint16_t buf0, uint16_t con1, uint16_t con2, uint16_t con3,

@@ -56,6 +56,51 @@ vmcu_time_t vmcu_ns_to_cycles_floor(uint64_t ns)
     return (vmcu_time_t)(((u128)ns * vmcu_fcy) / 1000000000u);
 }
 
+/* The scheduler's queue: every source in a binary min-heap by (next, order), so the earliest
+ * event is heap[0] and the runner-up one of its two children. */
+static vmcu_source_t *heap[MAX_SOURCES];
+
+static inline int earlier(const vmcu_source_t *a, const vmcu_source_t *b)
+{
+    return a->next < b->next || (a->next == b->next && a->order < b->order);
+}
+
+static inline void place(vmcu_source_t *s, unsigned i)
+{
+    heap[i] = s;
+    s->slot = (uint8_t)i;
+}
+
+static void sift_up(unsigned i)
+{
+    vmcu_source_t *s = heap[i];
+    while (i > 0) {
+        unsigned p = (i - 1u) / 2u;
+        if (!earlier(s, heap[p]))
+            break;
+        place(heap[p], i);
+        i = p;
+    }
+    place(s, i);
+}
+
+static void sift_down(unsigned i)
+{
+    vmcu_source_t *s = heap[i];
+    for (;;) {
+        unsigned c = 2u * i + 1u;
+        if (c >= nsources)
+            break;
+        if (c + 1u < nsources && earlier(heap[c + 1u], heap[c]))
+            c++;
+        if (!earlier(heap[c], s))
+            break;
+        place(heap[c], i);
+        i = c;
+    }
+    place(s, i);
+}
+
 void vmcu_source_add(vmcu_source_t *src)
 {
     if (nsources == MAX_SOURCES) {
@@ -63,7 +108,35 @@ void vmcu_source_add(vmcu_source_t *src)
         exit(VMCU_EXIT_USAGE);
     }
     src->next = VMCU_NEVER;
-    sources[nsources++] = src;
+    src->order = (uint8_t)nsources;
+    sources[nsources] = src;
+    place(src, nsources);
+    nsources++;
+    sift_up(src->slot);
+}
+
+void vmcu_source_at(vmcu_source_t *src, vmcu_time_t t)
+{
+    vmcu_time_t was = src->next;
+    src->next = t;
+    if (t < was) {
+        sift_up(src->slot);
+        vmcu_timing_event_at(t);
+    } else if (t > was) {
+        sift_down(src->slot);
+    }
+}
+
+/* Every source's next event back to `never` (all of them, or the chip's only). */
+static void sources_clear(int world_too)
+{
+    for (unsigned i = 0; i < nsources; i++)
+        if (world_too || !sources[i]->world)
+            sources[i]->next = VMCU_NEVER;
+    for (unsigned i = 0; i < nsources; i++)
+        place(sources[i], i);
+    for (unsigned i = nsources / 2u; i-- > 0;)
+        sift_down(i);
 }
 
 void vmcu_on_reset(void (*fn)(void *ctx), void *ctx)
@@ -90,26 +163,17 @@ void vmcu_on_power_on(void (*fn)(void *ctx), void *ctx)
 
 /* The earliest event and the first source (in registration order) that has it, and the
  * same for the other sources (the runner-up: *t2, index *i2; NEVER, nsources if none). */
-static vmcu_time_t next_time(unsigned *first, vmcu_time_t *t2, unsigned *i2)
+static inline vmcu_time_t next_time(unsigned *first, vmcu_time_t *t2, unsigned *i2)
 {
-    vmcu_time_t t = VMCU_NEVER, u = VMCU_NEVER;
-    unsigned b = nsources, b2 = nsources;
-    for (unsigned i = 0; i < nsources; i++) {
-        vmcu_time_t n = sources[i]->next;
-        if (n < t) {
-            u = t;
-            b2 = b;
-            t = n;
-            b = i;
-        } else if (n < u) {
-            u = n;
-            b2 = i;
-        }
-    }
-    *first = b;
-    *t2 = u;
-    *i2 = b2;
-    return t;
+    vmcu_source_t *r = NULL;
+    if (nsources > 1u)
+        r = heap[1];
+    if (nsources > 2u && earlier(heap[2], heap[1]))
+        r = heap[2];
+    *first = heap[0]->order;
+    *t2 = r != NULL ? r->next : VMCU_NEVER;
+    *i2 = r != NULL ? r->order : nsources;
+    return heap[0]->next;
 }
 
 #define MAIN_HOLDS 16
@@ -167,11 +231,7 @@ static int step_to(vmcu_time_t t, unsigned *same_instant)
 
 vmcu_time_t vmcu_next_event(void)
 {
-    vmcu_time_t t = VMCU_NEVER;
-    for (unsigned i = 0; i < nsources; i++)
-        if (sources[i]->next < t)
-            t = sources[i]->next;
-    return t;
+    return nsources ? heap[0]->next : VMCU_NEVER;
 }
 
 void vmcu_advance_to(vmcu_time_t t)
@@ -379,8 +439,7 @@ void vmcu_reset(void)
     vmcu_inputs_reset();
     nmain_holds = 0;
     vmcu_out_clear();
-    for (unsigned i = 0; i < nsources; i++)
-        sources[i]->next = VMCU_NEVER;
+    sources_clear(1);
     for (unsigned i = 0; i < nresets; i++)
         resets[i].fn(resets[i].ctx);
     for (unsigned i = 0; i < npower_ons; i++)
@@ -400,9 +459,7 @@ void vmcu_device_reset_core(void)
     vmcu_irq_reset();
     nmain_holds = 0;
     vmcu_timing_reset();
-    for (unsigned i = 0; i < nsources; i++)
-        if (!sources[i]->world)
-            sources[i]->next = VMCU_NEVER;
+    sources_clear(0);
     for (unsigned i = 0; i < nresets; i++)
         resets[i].fn(resets[i].ctx);
 }

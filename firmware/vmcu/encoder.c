@@ -62,7 +62,7 @@ static void fire(vmcu_source_t *s)
     }
     if (told)
         notify(enc, 0);
-    s->next = next_of(enc);
+    vmcu_source_at(s, next_of(enc));
 }
 
 static void enc_reset(void *ctx)
@@ -72,7 +72,7 @@ static void enc_reset(void *ctx)
     memset(&enc->cur, 0, sizeof enc->cur);
     enc->ph0 = 0;
     enc->tail = 0;
-    enc->src.next = VMCU_NEVER;
+    vmcu_source_at(&enc->src, VMCU_NEVER);
 }
 
 void vmcu_encoder_init(vmcu_encoder_t *enc, const char *name)
@@ -97,7 +97,7 @@ int vmcu_encoder_segment(vmcu_encoder_t *enc, vmcu_time_t t, int32_t counts, vmc
     sg->dir = counts < 0 ? -1 : 1;
     enc->count++;
     enc->tail = start + dur;
-    enc->src.next = next_of(enc);
+    vmcu_source_at(&enc->src, next_of(enc));
     return 0;
 }
 

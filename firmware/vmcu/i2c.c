@@ -72,7 +72,8 @@ static vmcu_time_t at_bits(const vmcu_i2c_t *i, uint32_t bits)
 
 static void schedule(vmcu_i2c_t *i)
 {
-    i->src.next = (i->busy && i->step != ST_WAIT) ? at_bits(i, i->seg_bits) : VMCU_NEVER;
+    vmcu_source_at(&i->src,
+                   (i->busy && i->step != ST_WAIT) ? at_bits(i, i->seg_bits) : VMCU_NEVER);
 }
 
 static void begin(vmcu_i2c_t *i)
@@ -387,7 +388,7 @@ static void i2c_reset(void *ctx)
     i->step = 0;
     i->addressed = i->holding = i->shifting = 0;
     i->free_at = 0;
-    i->src.next = VMCU_NEVER;
+    vmcu_source_at(&i->src, VMCU_NEVER);
 }
 
 void vmcu_i2c_attach(vmcu_i2c_t *i, const uint16_t regs[6], const char *irq_slave)

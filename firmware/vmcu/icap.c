@@ -85,7 +85,7 @@ static void capture(vmcu_icap_t *ic, vmcu_time_t at)
  * ICM or the encoder segment changes; the catch-up keeps it up to date edge by edge. */
 static void schedule(vmcu_icap_t *ic)
 {
-    ic->src.next = VMCU_NEVER;
+    vmcu_source_at(&ic->src, VMCU_NEVER);
     ic->next_k = UINT32_MAX;
     vmcu_encoder_t *enc = ic->pin->encoder;
     int kind = edge_kind(icm(ic));
@@ -95,7 +95,7 @@ static void schedule(vmcu_icap_t *ic)
     ic->next_k = k;
     if (k == UINT32_MAX)
         return;
-    ic->src.next = vmcu_encoder_edge_time(enc, k);
+    vmcu_source_at(&ic->src, vmcu_encoder_edge_time(enc, k));
     /* The classes of successive edges go round mod 4 and the pin's channel has two of them
      * (vmcu_encoder_next_edge): capturing edges are 2 apart if both capture, else 4. */
     const vmcu_enc_seg_t *c = &enc->cur;
@@ -123,7 +123,7 @@ static void step_edge(vmcu_icap_t *ic, const vmcu_encoder_t *enc)
     uint64_t k = (uint64_t)ic->next_k + ic->step;
     if (k > enc->cur.n) {
         ic->next_k = UINT32_MAX;
-        ic->src.next = VMCU_NEVER;
+        vmcu_source_at(&ic->src, VMCU_NEVER);
         return;
     }
     ic->next_k = (uint32_t)k;
@@ -134,9 +134,9 @@ static void step_edge(vmcu_icap_t *ic, const vmcu_encoder_t *enc)
             ic->q++;
             ic->r -= enc->cur.n;
         }
-        ic->src.next = enc->cur.t0 + ic->q;
+        vmcu_source_at(&ic->src, enc->cur.t0 + ic->q);
     } else {
-        ic->src.next = vmcu_encoder_edge_time(enc, (uint32_t)k);
+        vmcu_source_at(&ic->src, vmcu_encoder_edge_time(enc, (uint32_t)k));
     }
 }
 
@@ -214,7 +214,7 @@ static void icap_reset(void *ctx)
     clear_state(ic);
     ic->k_done = 0;
     ic->next_k = UINT32_MAX;
-    ic->src.next = VMCU_NEVER;
+    vmcu_source_at(&ic->src, VMCU_NEVER);
 }
 
 void vmcu_icap_attach(vmcu_icap_t *ic, const char *name, uint16_t buf, uint16_t con,

@@ -84,7 +84,7 @@ static int push(input_t *in)
         heap[(i - 1) / 2] = tmp;
         i = (i - 1) / 2;
     }
-    src.next = heap[0].t;
+    vmcu_source_at(&src, heap[0].t);
     return 0;
 }
 
@@ -140,10 +140,10 @@ static void fire(vmcu_source_t *s)
         heap[0] = heap[--nheap];
         sift_down(0);
         /* Set before applying: an input may reset the device, which does not come back. */
-        s->next = nheap ? heap[0].t : VMCU_NEVER;
+        vmcu_source_at(s, nheap ? heap[0].t : VMCU_NEVER);
         apply(&in);
     }
-    s->next = nheap ? heap[0].t : VMCU_NEVER;
+    vmcu_source_at(s, nheap ? heap[0].t : VMCU_NEVER);
 }
 
 void vmcu_inputs_reset(void)
@@ -155,7 +155,7 @@ void vmcu_inputs_reset(void)
         vmcu_source_add(&src);
     }
     nheap = 0;
-    src.next = VMCU_NEVER;
+    vmcu_source_at(&src, VMCU_NEVER);
     memset(gens, 0, sizeof gens);
     memset(vmcu_analog_uv, 0, sizeof vmcu_analog_uv);
 }

@@ -285,10 +285,8 @@ static void dispatch(int id)
         p = 7u;
     vmcu_reg_set(sr_addr, (uint16_t)((sr & ~0x00E0u) | ((p & 7u) << 5)));
     vmcu_stats.isr_calls++;
-    /* The interrupted code may hold registers it has not stored to yet: keep them listed. */
-    unsigned mark = vmcu_sfr_mark();
     isr();
-    vmcu_sfr_boundary_to(mark);
+    vmcu_sfr_boundary(); /* the ISR's last register store, before RETFIE */
     if (vmcu_timed)
         vmcu_advance_to(vmcu_now + vmcu_costs.retfie);
     /* RETFIE restores SRL (IPL and the ALU flags); the upper byte stays as the ISR left it. */

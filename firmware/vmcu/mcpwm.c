@@ -92,13 +92,13 @@ static vmcu_time_t next_boundary(const vmcu_mcpwm_t *p, int halves)
 
 static void schedule(vmcu_mcpwm_t *p)
 {
-    p->src.next = VMCU_NEVER;
+    vmcu_source_at(&p->src, VMCU_NEVER);
     if (!p->running)
         return;
     int want_if = !vmcu_irq_flag(p->irq);
     int want_update = p->update_pending && !(vmcu_reg_get(p->pwmcon2) & UDIS);
     if (want_if || want_update || ptmod(p) == 1)
-        p->src.next = next_boundary(p, ptmod(p) == 3 && want_update && !want_if);
+        vmcu_source_at(&p->src, next_boundary(p, ptmod(p) == 3 && want_update && !want_if));
 }
 
 static void fire(vmcu_source_t *s)
@@ -222,7 +222,7 @@ static void pwm_reset(void *ctx)
         p->last[c].ptper = p->ptper_eff;
         p->last[c].flags = flags_of(p, c);
     }
-    p->src.next = VMCU_NEVER;
+    vmcu_source_at(&p->src, VMCU_NEVER);
 }
 
 void vmcu_mcpwm_attach(vmcu_mcpwm_t *p, const uint16_t regs[9], const uint16_t pdc[3],

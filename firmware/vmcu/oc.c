@@ -84,7 +84,7 @@ static void update(vmcu_oc_t *oc)
 {
     vmcu_timer_t *t = base(oc);
     int8_t s;
-    oc->src.next = VMCU_NEVER;
+    vmcu_source_at(&oc->src, VMCU_NEVER);
     if (oc->mode == OCM_OFF) {
         s = -1; /* the port has the pin */
     } else if (is_pwm(oc->mode)) {
@@ -102,10 +102,10 @@ static void update(vmcu_oc_t *oc)
         s = (t->running && r != 0 && r <= pr) ? VMCU_OUT_DRIVEN
                                               : (oc->level ? VMCU_OUT_HIGH : VMCU_OUT_LOW);
         if (t->running && vmcu_reg_get(oc->rs) != r)
-            oc->src.next = vmcu_timer_next_match(t, 0, vmcu_now); /* the reload */
+            vmcu_source_at(&oc->src, vmcu_timer_next_match(t, 0, vmcu_now)); /* the reload */
     } else {
         s = oc->level ? VMCU_OUT_HIGH : VMCU_OUT_LOW;
-        oc->src.next = next_compare(oc);
+        vmcu_source_at(&oc->src, next_compare(oc));
     }
     int changed = s != oc->state;
     oc->state = s;
@@ -211,7 +211,7 @@ static void oc_reset(void *ctx)
     oc->last.state = -1;
     oc->last.r = oc->last.pr = 0;
     oc->last.period = 0;
-    oc->src.next = VMCU_NEVER;
+    vmcu_source_at(&oc->src, VMCU_NEVER);
 }
 
 void vmcu_oc_attach(vmcu_oc_t *oc, int unit, uint16_t rs, uint16_t r, uint16_t con,

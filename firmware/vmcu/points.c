@@ -1,110 +1,154 @@
 /*
- * The timing points the compiler inserts into firmware code (docs/vmcu.md "Time").
+ * What the firmware's timing points call (docs/vmcu.md "Time").
  *
- * A node's firmware objects are compiled with -fsanitize-coverage=trace-pc, which calls
- * __sanitizer_cov_trace_pc() at the start of every basic block, and (outside the sanitizer
- * build) with -fsanitize=thread, whose instrumentation calls __tsan_readN/__tsan_writeN
- * before every load and store of memory that is not a local variable. No ThreadSanitizer
- * runtime is linked: these definitions replace it. In the zero-time mode each is a test of
- * one flag. In the timed mode a block costs vmcu_costs.block cycles and a data access
- * vmcu_costs.mem, and either may be where an interrupt preempts the firmware, so a
- * read-modify-write of a variable an ISR shares can be torn, as on the chip. The SFR
- * file's own storage is excluded: the firmware reaches it through an accessor, which is
- * the timing point of a register access, and a bit operation on a register is one
- * instruction on the dsPIC30F, never torn.
+ * A node's firmware is compiled with the compiler's instrumentation, and the point compiler
+ * (tools/points.py) writes the points inline: a block point or a data point adds its cost to
+ * vmcu_now and compares the new time with vmcu_deadline, and only when the deadline is met
+ * calls vmcu_block_reached() or vmcu_mem_reached() with the cost it added. The deadline is
+ * the next event of any model or input, the horizon, the end of a DISI — or 0 whenever every
+ * point must come here: after a register store (to commit it), in the zero-time mode or
+ * while the engine runs (points do not count), and when arrival fuzzing adds a seeded
+ * jitter or stretch to every point.
+ *
+ * Volatile accesses come here whatever the mode, by address: the SFR file's words are the
+ * registers (sfr.c), anything else is a variable an ISR shares, a data point. In the
+ * sanitizer build AddressSanitizer's checks are calls, and they come here first too.
  */
 #include <stdint.h>
 
 #include "vmcu.h"
 #include "vmcu_sfr.h"
 
-extern volatile uint16_t vmcu_sfr_pop_slot[];
-extern volatile uint32_t vmcu_sfr_strobe_slot[];
-extern const size_t vmcu_sfr_pop_slot_bytes, vmcu_sfr_strobe_slot_bytes;
-
-static inline int is_sfr(const void *p)
+/* The word of the SFR file at p, or -1 (p is firmware data). */
+static inline int sfr_word(const void *p)
 {
-    uintptr_t a = (uintptr_t)p;
-    return a - (uintptr_t)vmcu_sfr_mem < sizeof vmcu_sfr_mem ||
-           a - (uintptr_t)vmcu_sfr_pop_slot < vmcu_sfr_pop_slot_bytes ||
-           a - (uintptr_t)vmcu_sfr_strobe_slot < vmcu_sfr_strobe_slot_bytes;
+    uintptr_t off = (uintptr_t)p - (uintptr_t)vmcu_sfr_mem;
+    return off < sizeof vmcu_sfr_mem ? (int)(off >> 1) : -1;
 }
 
-static inline void mem_point(const void *p)
+void vmcu_block_reached(unsigned cost);
+void vmcu_block_reached(unsigned cost)
 {
-    if (__builtin_expect(vmcu_points_on, 0) && !is_sfr(p)) {
+    vmcu_now -= cost; /* the inline code added it already */
+    if (!vmcu_points_on)
+        return;
+    vmcu_point(vmcu_block_cost_of(cost));
+}
+
+void vmcu_mem_reached(unsigned cost);
+void vmcu_mem_reached(unsigned cost)
+{
+    vmcu_now -= cost;
+    if (!vmcu_points_on)
+        return;
+    vmcu_stats.mem_points++;
+    vmcu_point(vmcu_mem_cost());
+}
+
+static inline void data_point(void)
+{
+    if (__builtin_expect(vmcu_points_on, 0)) {
         vmcu_stats.mem_points++;
         vmcu_point(vmcu_mem_cost());
     }
 }
 
-void __sanitizer_cov_trace_pc(void);
-void __sanitizer_cov_trace_pc(void)
+static inline void volatile_read(const void *p)
 {
-    if (__builtin_expect(vmcu_points_on, 0))
-        vmcu_point(vmcu_block_cost());
+    int w = sfr_word(p);
+    if (w >= 0)
+        vmcu_sfr_read((unsigned)w);
+    else
+        data_point();
 }
 
-/* ThreadSanitizer's entry points (the ones GCC emits for C without atomics). */
-#define ACCESS(name) \
-    void name(void *p); \
-    void name(void *p) \
+static inline void volatile_write(const void *p)
+{
+    int w = sfr_word(p);
+    if (w >= 0)
+        vmcu_sfr_write((unsigned)w);
+    else
+        data_point();
+}
+
+#define VOLATILE(size) \
+    void vmcu_vol_read##size(void *p); \
+    void vmcu_vol_read##size(void *p) \
     { \
-        mem_point(p); \
+        volatile_read(p); \
+    } \
+    void vmcu_vol_write##size(void *p); \
+    void vmcu_vol_write##size(void *p) \
+    { \
+        volatile_write(p); \
     }
-ACCESS(__tsan_read1)
-ACCESS(__tsan_read2)
-ACCESS(__tsan_read4)
-ACCESS(__tsan_read8)
-ACCESS(__tsan_read16)
-ACCESS(__tsan_write1)
-ACCESS(__tsan_write2)
-ACCESS(__tsan_write4)
-ACCESS(__tsan_write8)
-ACCESS(__tsan_write16)
-ACCESS(__tsan_unaligned_read2)
-ACCESS(__tsan_unaligned_read4)
-ACCESS(__tsan_unaligned_read8)
-ACCESS(__tsan_unaligned_read16)
-ACCESS(__tsan_unaligned_write2)
-ACCESS(__tsan_unaligned_write4)
-ACCESS(__tsan_unaligned_write8)
-ACCESS(__tsan_unaligned_write16)
-ACCESS(__tsan_volatile_read1)
-ACCESS(__tsan_volatile_read2)
-ACCESS(__tsan_volatile_read4)
-ACCESS(__tsan_volatile_read8)
-ACCESS(__tsan_volatile_write1)
-ACCESS(__tsan_volatile_write2)
-ACCESS(__tsan_volatile_write4)
-ACCESS(__tsan_volatile_write8)
+VOLATILE(1)
+VOLATILE(2)
+VOLATILE(4)
+VOLATILE(8)
+VOLATILE(16)
 
-void __tsan_read_range(void *p, unsigned long size);
-void __tsan_read_range(void *p, unsigned long size)
+/* A struct copy (ThreadSanitizer's range access): one data point, as before. */
+void vmcu_range_access(void *p, unsigned long size);
+void vmcu_range_access(void *p, unsigned long size)
 {
     (void)size;
-    mem_point(p);
+    if (sfr_word(p) < 0)
+        data_point();
 }
 
-void __tsan_write_range(void *p, unsigned long size);
-void __tsan_write_range(void *p, unsigned long size)
-{
-    (void)size;
-    mem_point(p);
-}
+/* ------------------------------------------------------------------ the sanitizer build */
 
-void __tsan_init(void);
-void __tsan_init(void)
-{
-}
+/* AddressSanitizer's own checks (libasan), called after the vmcu has seen the access. */
+#define ASAN(kind, size) \
+    void __asan_##kind##size(uintptr_t p); \
+    void vmcu_asan_##kind##size(uintptr_t p); \
+    void vmcu_asan_##kind##size(uintptr_t p) \
+    { \
+        vmcu_asan_access((const void *)p, #kind[0] == 's'); \
+        __asan_##kind##size(p); \
+    }
 
-void __tsan_func_entry(void *pc);
-void __tsan_func_entry(void *pc)
+#if defined(__SANITIZE_ADDRESS__)
+/* A data access of the firmware outside its stack costs a data point, as in the timed build;
+ * a register access is a register access. */
+static void vmcu_asan_access(const void *p, int store)
 {
-    (void)pc;
+    int w = sfr_word(p);
+    if (w >= 0) {
+        if (store)
+            vmcu_sfr_write((unsigned)w);
+        else
+            vmcu_sfr_read((unsigned)w);
+        return;
+    }
+    if (!vmcu_on_firmware_stack(p))
+        data_point();
 }
+ASAN(load, 1)
+ASAN(load, 2)
+ASAN(load, 4)
+ASAN(load, 8)
+ASAN(load, 16)
+ASAN(store, 1)
+ASAN(store, 2)
+ASAN(store, 4)
+ASAN(store, 8)
+ASAN(store, 16)
 
-void __tsan_func_exit(void);
-void __tsan_func_exit(void)
+/* Accesses of other sizes (a struct copy). */
+void __asan_loadN(uintptr_t p, uintptr_t size);
+void __asan_storeN(uintptr_t p, uintptr_t size);
+void vmcu_asan_loadN(uintptr_t p, uintptr_t size);
+void vmcu_asan_loadN(uintptr_t p, uintptr_t size)
 {
+    vmcu_asan_access((const void *)p, 0);
+    __asan_loadN(p, size);
 }
+void vmcu_asan_storeN(uintptr_t p, uintptr_t size);
+void vmcu_asan_storeN(uintptr_t p, uintptr_t size)
+{
+    vmcu_asan_access((const void *)p, 1);
+    __asan_storeN(p, size);
+}
+#endif

@@ -76,7 +76,7 @@ static void advance(vmcu_qei_t *q)
 
 static void schedule(vmcu_qei_t *q)
 {
-    q->src.next = VMCU_NEVER;
+    vmcu_source_at(&q->src, VMCU_NEVER);
     unsigned m = mode(q);
     vmcu_encoder_t *enc = q->enc;
     if (enc == NULL || (m != 7 && m != 5) || vmcu_irq_flag(q->irq) || enc->cur.n == 0 ||
@@ -97,7 +97,7 @@ static void schedule(vmcu_qei_t *q)
         k = first + 2 * (need - 1);
     }
     if (k <= enc->cur.n)
-        q->src.next = vmcu_encoder_edge_time(enc, (uint32_t)k);
+        vmcu_source_at(&q->src, vmcu_encoder_edge_time(enc, (uint32_t)k));
 }
 
 static void fire(vmcu_source_t *s)
@@ -169,7 +169,7 @@ static void qei_reset(void *ctx)
     vmcu_qei_t *q = ctx;
     q->ph_base = 0;
     q->advanced_at = VMCU_NEVER;
-    q->src.next = VMCU_NEVER;
+    vmcu_source_at(&q->src, VMCU_NEVER);
 }
 
 void vmcu_qei_attach(vmcu_qei_t *q, uint16_t con, uint16_t dflt, uint16_t pos, uint16_t max,

@@ -111,8 +111,18 @@ int vmcu_can_reset(void)
     return armed;
 }
 
+/* The top of the stack the firmware runs on (its frames lie below vmcu_run_firmware's). */
+static uintptr_t fw_stack_top;
+
+int vmcu_on_firmware_stack(const void *p)
+{
+    uintptr_t a = (uintptr_t)p;
+    return fw_stack_top != 0 && a < fw_stack_top && a >= (uintptr_t)__builtin_frame_address(0);
+}
+
 void vmcu_run_firmware(int (*fw_main)(void))
 {
+    fw_stack_top = (uintptr_t)__builtin_frame_address(0);
     take_snapshot();
     armed = 1;
     /* A device reset comes back here (nothing below setjmp keeps a value across it). */
@@ -138,7 +148,7 @@ vmcu_time_t vmcu_wdt_period(void)
 void vmcu_wdt_clear(void)
 {
     vmcu_time_t p = vmcu_wdt_period();
-    wdt_src.next = p ? vmcu_now + p : VMCU_NEVER;
+    vmcu_source_at(&wdt_src, p ? vmcu_now + p : VMCU_NEVER);
 }
 
 static void wdt_fire(vmcu_source_t *s)
@@ -148,11 +158,11 @@ static void wdt_fire(vmcu_source_t *s)
         if (rcon_addr != 0)
             vmcu_reg_bits(rcon_addr, RCON_WDTO | RCON_IDLE, 1);
         vmcu_wake_request = 1;
-        s->next = VMCU_NEVER;
+        vmcu_source_at(s, VMCU_NEVER);
         vmcu_wdt_clear();
         return;
     }
-    s->next = VMCU_NEVER;
+    vmcu_source_at(s, VMCU_NEVER);
     vmcu_device_reset(VMCU_RESET_WDT, "watchdog time-out");
 }
 

@@ -35,25 +35,47 @@ VMCU_NODE_LDFLAGS := -shared -Wl,--version-script=$(CURDIR)/vmcu/node.map
 
 # ------------------------------------------------------------------ a node's firmware
 # A node's firmware objects (docs/vmcu.md "Time", "Watchdog and resets") are compiled a second
-# time, into $(BUILD)/nodeobj, with the timing points: SanitizerCoverage's trace-pc at every
-# basic block and, outside the sanitizer build (ASan excludes it), ThreadSanitizer's
-# instrumentation of every load and store, both answered by points.c (no TSan runtime is
-# linked). They are then linked into one relocatable object whose data sections are renamed
-# fw_data, fw_data_rel, fw_data_rel_local and fw_bss, so that reset.c can restore them.
-VMCU_POINT_FLAGS := -fsanitize-coverage=trace-pc
-ifneq ($(SAN),1)
-VMCU_POINT_FLAGS += -fsanitize=thread --param=tsan-instrument-func-entry-exit=0 \
-                    --param=tsan-distinguish-volatile=0
+# time, into $(BUILD)/nodeobj, with the compiler's instrumentation: SanitizerCoverage's
+# trace-pc at every basic block and ThreadSanitizer's at every load and store (volatile ones
+# apart) — in the sanitizer build AddressSanitizer's checks as calls instead, since ASan
+# excludes TSan. The point compiler (tools/points.py) then writes the timing points inline
+# into the assembly, with the costs of costs.toml (no TSan runtime is linked: points.c answers
+# what is left). The objects are then linked into one relocatable object whose data sections
+# are renamed fw_data, fw_data_rel, fw_data_rel_local and fw_bss, so that reset.c can restore
+# them.
+ifeq ($(SAN),1)
+VMCU_ACCESS_FLAGS := --param=asan-instrumentation-with-call-threshold=0
+else
+VMCU_ACCESS_FLAGS := -fsanitize=thread --param=tsan-instrument-func-entry-exit=0 \
+                     --param=tsan-distinguish-volatile=1
 endif
+VMCU_POINT_FLAGS := -fsanitize-coverage=trace-pc $(VMCU_ACCESS_FLAGS)
+VMCU_POINTS := vmcu/tools/points.py
+VMCU_COSTS := vmcu/costs.toml
 VMCU_FW_SECTIONS := --rename-section .data=fw_data --rename-section .data.rel=fw_data_rel \
                     --rename-section .data.rel.local=fw_data_rel_local \
                     --rename-section .bss=fw_bss
 OBJCOPY ?= objcopy
 READELF ?= readelf
 
-$(BUILD)/nodeobj/%.o: %.c
+# The built-in block and data costs, for the run-time side (timing.c's default cost table).
+$(BUILD)/obj/vmcu/timing.o: CFLAGS += $(shell python3 $(VMCU_POINTS) --c-defines --costs $(VMCU_COSTS))
+$(BUILD)/obj/vmcu/timing.o: $(VMCU_COSTS) $(VMCU_POINTS)
+
+# $(call vmcu_points_compile,MODE,EXTRA): compile $< to assembly with the instrumentation,
+# write the points (MODE timed: block and data points; zero: register accesses only) and
+# assemble $@. The dependency file is named for $@.
+define vmcu_points_compile
 	@mkdir -p $(dir $@)
-	$(HOSTCC) $(CFLAGS) $(VMCU_POINT_FLAGS) $(CPPFLAGS_$(firstword $(subst /, ,$<))) -c $< -o $@
+	$(HOSTCC) $(CFLAGS) $(2) $(CPPFLAGS_$(firstword $(subst /, ,$<))) -MF $(@:.o=.d) -MT $@ \
+	    -S $< -o $@.s
+	python3 $(VMCU_POINTS) --mode $(1) --costs $(VMCU_COSTS) $@.s $@.p.s
+	$(HOSTCC) $(SANFLAGS) -c $@.p.s -o $@
+	@rm -f $@.s $@.p.s
+endef
+
+$(BUILD)/nodeobj/%.o: %.c $(VMCU_POINTS) $(VMCU_COSTS)
+	$(call vmcu_points_compile,timed,$(VMCU_POINT_FLAGS))
 
 # The configuration words of a firmware (tools/gen_config.py): <part>/config_bits.c.
 $(BUILD)/nodeobj/%/config_words.c: %/config_bits.c vmcu/tools/gen_config.py
@@ -73,8 +95,6 @@ define vmcu_firmware_object
 endef
 
 # The probe is firmware: its main() is renamed like any firmware's.
-VMCU_PROBE_OBJ := $(BUILD)/obj/vmcu/tests/probe_fw.o
-$(VMCU_PROBE_OBJ): CPPFLAGS_vmcu += -Dmain=vmcu_firmware_main
 $(BUILD)/nodeobj/vmcu/tests/probe_fw.o: CPPFLAGS_vmcu += -Dmain=vmcu_firmware_main
 $(BUILD)/nodeobj/vmcu/tests/probe_config_words.c: vmcu/tests/probe_config_bits.c \
                                                   vmcu/tools/gen_config.py
@@ -88,6 +108,15 @@ $(BUILD)/nodeobj/probe.fw.o: $(BUILD)/nodeobj/vmcu/tests/probe_fw.o \
 
 VMCU_TEST_SRCS := $(filter-out vmcu/tests/probe_fw.c vmcu/tests/probe_config_bits.c,$(wildcard vmcu/tests/*.c))
 VMCU_TEST_OBJS := $(VMCU_TEST_SRCS:%.c=$(BUILD)/obj/%.o)
+
+# The C tests are firmware too where they use register names: their register accesses reach
+# the vmcu through the point compiler's register points (zero mode: no block or data points).
+$(BUILD)/obj/vmcu/tests/%.o: vmcu/tests/%.c $(VMCU_POINTS) $(VMCU_COSTS)
+	$(call vmcu_points_compile,zero,$(VMCU_ACCESS_FLAGS))
+$(BUILD)/obj/vmcu/tests3013/%.o: vmcu/tests3013/%.c $(VMCU_POINTS) $(VMCU_COSTS)
+	$(call vmcu_points_compile,zero,$(VMCU_ACCESS_FLAGS))
+$(BUILD)/obj/vmcu/tests_timed/%.o: vmcu/tests_timed/%.c $(VMCU_POINTS) $(VMCU_COSTS)
+	$(call vmcu_points_compile,zero,$(VMCU_ACCESS_FLAGS))
 
 $(BUILD)/test_vmcu: $(VMCU_TEST_OBJS) $(VMCU_MODEL_OBJS) $(VMCU_BOARD_DSPID_OBJS)
 	$(HOSTCC) $(LDFLAGS) $^ -o $@ $(LDLIBS)
@@ -128,9 +157,8 @@ TESTS += $(BUILD)/test_vmcu_timed
 # objects keep the common flags; the sanitizer build stays as it is.
 ifneq ($(SAN),1)
 VMCU_LTO := -O3 -flto=auto -ffat-lto-objects
-$(VMCU_NODE_OBJS) $(VMCU_BOARD_DSPID_OBJS) $(VMCU_BOARD_DSODO_OBJS) $(VMCU_PROBE_OBJ) \
-    $(VMCU_TEST_OBJS) $(VMCU3013_TEST_OBJS): CFLAGS += $(VMCU_LTO)
+$(VMCU_NODE_OBJS) $(VMCU_BOARD_DSPID_OBJS) $(VMCU_BOARD_DSODO_OBJS): CFLAGS += $(VMCU_LTO)
 $(BUILD)/test_vmcu $(BUILD)/test_vmcu3013 $(BUILD)/nodes/%.so: LDFLAGS += $(VMCU_LTO)
 endif
-$(VMCU_NODE_OBJS) $(VMCU_BOARD_DSPID_OBJS) $(VMCU_BOARD_DSODO_OBJS) $(VMCU_PROBE_OBJ) \
-    $(VMCU_TEST_OBJS) $(VMCU3013_TEST_OBJS): vmcu/rules.mk
+$(VMCU_NODE_OBJS) $(VMCU_BOARD_DSPID_OBJS) $(VMCU_BOARD_DSODO_OBJS) $(VMCU_TEST_OBJS) \
+    $(VMCU3013_TEST_OBJS): vmcu/rules.mk

@@ -107,7 +107,7 @@ static void rebase(vmcu_timer_t *t)
 
 static void schedule(vmcu_timer_t *t)
 {
-    t->src.next = VMCU_NEVER;
+    vmcu_source_at(&t->src, VMCU_NEVER);
     uint32_t pr = vmcu_reg_get(t->pr);
     if (!t->running || pr == 0 || vmcu_irq_flag(t->irq))
         return;
@@ -116,7 +116,7 @@ static void schedule(vmcu_timer_t *t)
                                        : (0x10000u - t->tmr_base) + period;
     uint64_t jn = ticks(t, vmcu_now);
     uint64_t r = jn < first ? first : first + ((jn - first) / period + 1) * period;
-    t->src.next = t->t_base + r * t->ps;
+    vmcu_source_at(&t->src, t->t_base + r * t->ps);
 }
 
 static void fire(vmcu_source_t *s)
@@ -187,7 +187,7 @@ static void timer_reset(void *ctx)
     t->ps = 1;
     t->t_base = 0;
     t->tmr_base = 0;
-    t->src.next = VMCU_NEVER;
+    vmcu_source_at(&t->src, VMCU_NEVER);
 }
 
 void vmcu_timer_attach(vmcu_timer_t *t, const char *name, uint16_t tmr, uint16_t pr,

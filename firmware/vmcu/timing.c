@@ -12,6 +12,7 @@
  * right there: the ISR preempts the code that was running, as on silicon.
  */
 #include <stdio.h>
+#include <stdlib.h>
 
 #include "irq.h"
 #include "vmcu.h"
@@ -22,15 +23,20 @@
  * A basic block of host code stands for about four dsPIC30F instructions (a 16-bit CPU
  * needs two for much that a 64-bit one does in one); each load or store of firmware data
  * and each register access is one more. docs/vmcu.md discusses the table and its limits. */
-const vmcu_costs_t vmcu_costs_default = {.block = 4, .mem = 1, .sfr = 1, .entry = 4,
-                                         .retfie = 3, .jitter = 0, .stretch = 0};
+const vmcu_costs_t vmcu_costs_default = {.block = VMCU_BUILT_BLOCK, .mem = VMCU_BUILT_MEM,
+                                         .sfr = 1, .entry = 4, .retfie = 3, .jitter = 0,
+                                         .stretch = 0};
 
 int vmcu_timed;
 int vmcu_points_on;
 static int switched_out;
 vmcu_costs_t vmcu_costs;
-vmcu_time_t vmcu_deadline = VMCU_NEVER;
+/* 0 until the timed mode is set up: a point the firmware's constructors pass before that
+ * comes to the slow path and finds the points off. */
+vmcu_time_t vmcu_deadline;
 int vmcu_sched_dirty = 1;
+/* Every point takes the slow path: points off, or arrival fuzzing's seeded extra cycles. */
+static int force_slow = 1;
 /* The deadline as last computed (the next event, the horizon, a DISI's end). */
 static vmcu_time_t next_cached;
 vmcu_time_t vmcu_disi_until;
@@ -49,9 +55,9 @@ static uint64_t rng_next(void)
     return z ^ (z >> 31);
 }
 
-unsigned vmcu_block_cost(void)
+unsigned vmcu_block_cost_of(unsigned c)
 {
-    unsigned c = vmcu_costs.block;
+    c = c - VMCU_BUILT_BLOCK + vmcu_costs.block;
     if (vmcu_costs.jitter != 0)
         c += (unsigned)(rng_next() % ((uint64_t)vmcu_costs.jitter + 1u));
     return c;
@@ -68,19 +74,40 @@ unsigned vmcu_mem_cost(void)
     return c;
 }
 
+/* HIL_VMCU_SLOW_POINTS=1: every point takes the slow path, as under arrival fuzzing. The
+ * inline fast path must change nothing but speed (tests/test_vmcu_golden.py checks it). */
+static int slow_points_asked(void)
+{
+    static int asked = -1;
+    if (asked < 0) {
+        const char *e = getenv("HIL_VMCU_SLOW_POINTS");
+        asked = e != NULL && e[0] == '1';
+    }
+    return asked;
+}
+
+static void points_update(void)
+{
+    vmcu_points_on = vmcu_timed && !switched_out;
+    /* Costs other than the built-in ones are charged by the slow path (vmcu_block_cost_of). */
+    force_slow = !vmcu_points_on || vmcu_costs.jitter != 0 || vmcu_costs.stretch != 0 ||
+                 vmcu_costs.block != VMCU_BUILT_BLOCK || vmcu_costs.mem != VMCU_BUILT_MEM ||
+                 slow_points_asked();
+    vmcu_timing_dirty();
+}
+
 void vmcu_timing_set(int timed, const vmcu_costs_t *costs, uint64_t seed)
 {
     vmcu_timed = timed != 0;
-    vmcu_points_on = vmcu_timed && !switched_out;
     vmcu_costs = costs != NULL ? *costs : vmcu_costs_default;
     rng_state = seed;
-    vmcu_timing_dirty();
+    points_update();
 }
 
 void vmcu_timing_switched_out(int out)
 {
     switched_out = out;
-    vmcu_points_on = vmcu_timed && !switched_out;
+    points_update();
 }
 
 void vmcu_timing_reset(void)
@@ -89,6 +116,17 @@ void vmcu_timing_reset(void)
     vmcu_in_idle = 0;
     vmcu_wake_request = 0;
     vmcu_timing_dirty();
+}
+
+void vmcu_timing_event_at(vmcu_time_t t)
+{
+    /* The cached deadline stays the earliest of everything, so the points need not look at
+     * every source again: only a new earliest event moves it. */
+    if (t < next_cached) {
+        next_cached = t;
+        if (t < vmcu_deadline)
+            vmcu_deadline = force_slow ? 0 : t;
+    }
 }
 
 static void deadline_update(void)
@@ -100,17 +138,17 @@ static void deadline_update(void)
         d = vmcu_disi_until;
     next_cached = d;
     vmcu_sched_dirty = 0;
-    vmcu_deadline = d;
+    vmcu_deadline = force_slow ? 0 : d;
 }
 
 void vmcu_point_slow(vmcu_time_t t)
 {
     vmcu_stats.fw_cycles += t - vmcu_now;
-    /* A register was handed out since: its store is done now (and may run a model). */
-    vmcu_sfr_commit_recent();
+    /* A register store since the last point: it is done now (and may run a model). */
+    vmcu_sfr_commit_pending();
     if (!vmcu_sched_dirty && t < next_cached) {
         vmcu_now = t;
-        vmcu_deadline = next_cached;
+        vmcu_deadline = force_slow ? 0 : next_cached;
         return;
     }
     vmcu_advance_to(t);
@@ -122,7 +160,7 @@ void vmcu_point_slow(vmcu_time_t t)
 
 void vmcu_delay_cycles(uint32_t n)
 {
-    vmcu_sfr_commit_recent(); /* what the firmware stored just before takes effect first */
+    vmcu_sfr_commit_pending(); /* what the firmware stored just before takes effect first */
     vmcu_timing_dirty();
     vmcu_time_t end = vmcu_now + n;
     if (vmcu_timed) {
@@ -148,7 +186,7 @@ void vmcu_delay_cycles(uint32_t n)
 void vmcu_disi(unsigned cycles)
 {
     /* DISI #n holds priorities 1-6 off for n + 1 cycles. */
-    vmcu_sfr_commit_recent();
+    vmcu_sfr_commit_pending();
     vmcu_disi_until = vmcu_now + (cycles & 0x3FFFu) + 1u;
     vmcu_timing_dirty();
 }

@@ -91,7 +91,7 @@ static void schedule(vmcu_uart_t *u)
         t = u->wire[u->whead].done;
     if (u->tsr_busy && u->tsr_done < t)
         t = u->tsr_done;
-    u->src.next = t;
+    vmcu_source_at(&u->src, t);
 }
 
 /* ------------------------------------------------------------------ receive */

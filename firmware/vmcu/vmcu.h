@@ -17,11 +17,15 @@
 typedef uint64_t vmcu_time_t;
 #define VMCU_NEVER UINT64_MAX
 
+/* What the point compiler's inline code reaches PC-relatively (tools/points.py): bound
+ * inside the node, never exported. */
+#define VMCU_LOCAL __attribute__((visibility("hidden")))
+
 /* Instruction clock in Hz (default from the board; --fcy overrides). */
 extern uint32_t vmcu_fcy;
 /* The current virtual time. Moves inside Idle() and, in the timed mode, at the firmware's
  * timing points (timing.c). */
-extern vmcu_time_t vmcu_now;
+extern VMCU_LOCAL vmcu_time_t vmcu_now;
 
 /* floor(cycles * 1e9 / Fcy). */
 uint64_t vmcu_cycles_to_ns(vmcu_time_t cycles);
@@ -30,11 +34,13 @@ vmcu_time_t vmcu_ns_to_cycles(uint64_t ns);
 /* floor(ns * Fcy / 1e9): the last cycle at or before ns (a run's horizon). */
 vmcu_time_t vmcu_ns_to_cycles_floor(uint64_t ns);
 
-/* A model with timed behaviour: `next` is the time of its next event (VMCU_NEVER if none);
- * fire() handles everything due at vmcu_now and sets `next` again. */
+/* A model with timed behaviour: `next` is the time of its next event (VMCU_NEVER if none),
+ * set with vmcu_source_at(); fire() handles everything due at vmcu_now and sets it again. */
 typedef struct vmcu_source {
     const char *name;
-    vmcu_time_t next;
+    vmcu_time_t next; /* read it freely; write it with vmcu_source_at() */
+    uint8_t order;    /* registration order: first wins a tie */
+    uint8_t slot;     /* its place in the scheduler's queue */
     void (*fire)(struct vmcu_source *src);
     /* 1 if fire() changes nothing but the model's own state, registers and interrupt flags
      * (no hook runs, no other source's `next` moves): the scheduler may then fire it again
@@ -47,6 +53,9 @@ typedef struct vmcu_source {
 
 /* Add a source to the scheduler (at build time; fired in registration order at a tie). */
 void vmcu_source_add(vmcu_source_t *src);
+/* The source's next event is at t (VMCU_NEVER: none): the scheduler's queue is kept in
+ * order, and a timing point looks again if t is earlier than its deadline. */
+void vmcu_source_at(vmcu_source_t *src, vmcu_time_t t);
 
 /* ------------------------------------------------------------------ SFR file */
 
@@ -141,12 +150,12 @@ const vmcu_reg_info_t *vmcu_reg_find(const char *name);
 int vmcu_reg_peek(const char *name, uint16_t *value, uint16_t *addr);
 /* Commit everything the firmware did (an ISR exit or Idle() boundary). */
 void vmcu_sfr_boundary(void);
-/* Commit the stores to the registers handed out most recently (a timing point). */
-void vmcu_sfr_commit_recent(void);
-/* An ISR is about to preempt code that may still store through registers it was handed:
- * the mark, and the boundary at the ISR's exit that keeps those listed. */
-unsigned vmcu_sfr_mark(void);
-void vmcu_sfr_boundary_to(unsigned mark);
+/* Commit the register store (FIFO read, transmit write) of the last access (a point). */
+void vmcu_sfr_commit_pending(void);
+/* The firmware is about to load word w of the SFR file, or to store to it (or read and
+ * write it in one instruction): points.c calls these from the firmware's points. */
+void vmcu_sfr_read(unsigned w);
+void vmcu_sfr_write(unsigned w);
 /* Idle() was entered: the firmware is not polling. */
 void vmcu_sfr_idle_entered(void);
 /* Reset the SFR file to the device's reset values (hooks stay attached). */
@@ -485,11 +494,12 @@ extern vmcu_costs_t vmcu_costs;
 /* The default cost table. */
 extern const vmcu_costs_t vmcu_costs_default;
 /* The timing points' fast path runs while vmcu_now + cost < vmcu_deadline. */
-extern vmcu_time_t vmcu_deadline;
+extern VMCU_LOCAL vmcu_time_t vmcu_deadline;
 /* Select the mode and the costs (NULL: the defaults); seed drives the jitter. */
 void vmcu_timing_set(int timed, const vmcu_costs_t *costs, uint64_t seed);
-/* Something changed that may make an event earlier or an interrupt takeable: look at the
- * next timing point. */
+/* A source's next event moved earlier, to t (vmcu_source_at): the points' deadline too. */
+void vmcu_timing_event_at(vmcu_time_t t);
+/* Something changed that may make an interrupt takeable: look at the next timing point. */
 extern int vmcu_sched_dirty;
 static inline void vmcu_timing_dirty(void)
 {
@@ -527,8 +537,8 @@ extern int vmcu_wake_request;
 void vmcu_timing_reset(void);
 /* Hook DISICNT (device build). */
 void vmcu_timing_attach(void);
-/* A basic block's cost, with the jitter of arrival fuzzing. */
-unsigned vmcu_block_cost(void);
+/* A basic block of cost c, with the jitter of arrival fuzzing. */
+unsigned vmcu_block_cost_of(unsigned c);
 /* A data access's cost, with the stretch of arrival fuzzing. */
 unsigned vmcu_mem_cost(void);
 /* Zero-time mode, a busy-wait: let the next event happen. */
@@ -557,6 +567,8 @@ vmcu_time_t vmcu_wdt_period(void);
 /* Run the firmware's main() from a restart point: a device reset comes back here and calls
  * it again. Returns when main() returns. */
 void vmcu_run_firmware(int (*fw_main)(void));
+/* 1 if p lies on the stack the firmware runs on (above the caller's frame). */
+int vmcu_on_firmware_stack(const void *p);
 /* Reset the device now, in place: fresh .data/.bss, SFRs at their reset values with RCON's
  * cause bit, models reset, the world (inputs, time, the control link) kept; the firmware
  * starts again from vmcu_run_firmware(). Without a restart point (a C test of the models)

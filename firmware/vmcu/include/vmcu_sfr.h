@@ -1,12 +1,13 @@
 /*
  * How firmware code reaches the virtual dsPIC30F's registers and builtins.
  *
- * An SFR name expands to *accessor(address). Every accessor call is a synchronisation point:
- * it first commits what the firmware did since the previous one (a changed register is a
- * write and runs that register's model; a FIFO read pops; a transmit-register write is
- * queued), then brings the register's value up to the current virtual time (TMR2, POSCNT,
- * ADCBUFx, PORTx ...), and yields the lvalue. ISR exit and Idle() are synchronisation points
- * too, so the firmware never needs to know it is simulated. docs/vmcu.md has the details.
+ * A register name is an element of the SFR file, plain memory as on the chip. The point
+ * compiler (firmware/vmcu/tools/points.py) puts a call to the vmcu in front of every volatile
+ * load and store of the firmware's code, so the vmcu sees each register access as it
+ * happens: a load brings the register up to the current virtual time first (TMR2, POSCNT,
+ * ADCBUFx, PORTx ...), a store is committed right after it (the register's model runs), a
+ * FIFO read pops, a transmit-register write is pushed. ISR exit and Idle() commit too, so the
+ * firmware never needs to know it is simulated. docs/vmcu.md has the details.
  */
 #ifndef VMCU_SFR_H
 #define VMCU_SFR_H
@@ -15,17 +16,15 @@
 
 /* Bit-field views alias the 16-bit register storage (as XC16's SFR structs do). */
 #define VMCU_MAY_ALIAS __attribute__((__may_alias__))
+#if defined(__x86_64__) || defined(__i386__)
+#define VMCU_SFR_LOCAL __attribute__((visibility("hidden")))
+#else
+#define VMCU_SFR_LOCAL /* the 16-bit check build (make check16) only compiles */
+#endif
 
-/* A read/write register: synchronise, refresh, return its storage. */
-volatile uint16_t *vmcu_sfr_rw(uint16_t addr);
-/* A FIFO output register (UxRXREG, ICxBUF): a slot holding the FIFO's top; popped at the
- * next synchronisation point. */
-volatile uint16_t *vmcu_sfr_pop(uint16_t addr);
-/* A transmit register (UxTXREG): a fresh slot; whatever the firmware stores there is pushed
- * at the next synchronisation point. 32 bits wide, wider than any 16-bit store, so that every
- * write is seen, even one of the value written last time (uint32_t, not unsigned int: the
- * same type on the host, and still wider than 16 bits where int is 16 bits). */
-volatile uint32_t *vmcu_sfr_strobe(uint16_t addr);
+/* The SFR file: word w is the register at address 2w (0x0000..0x07FF), one word more at the
+ * end that is never a register. */
+extern volatile uint16_t vmcu_sfr_file[1025] VMCU_SFR_LOCAL;
 
 /* PWRSAV #1: sleep until an interrupt; virtual time passes only here. */
 void vmcu_idle(void);

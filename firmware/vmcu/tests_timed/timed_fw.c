@@ -7,6 +7,11 @@
 #include "vmcu.h" /* vmcu_now and vmcu_horizon, to bound the scenarios */
 #include "proto_catalog.h"
 
+/* The vmcu's clock, read afresh each time: the compiler may keep a plain global in a register
+ * across the points (their calls do not touch the firmware's memory, as on the chip). */
+#define NOW (*(volatile const vmcu_time_t *)&vmcu_now)
+#define HORIZON (*(volatile const vmcu_time_t *)&vmcu_horizon)
+
 static volatile uint8_t done;
 static volatile unsigned t2_spin = 300, t1_count;
 static volatile long shared;
@@ -56,7 +61,7 @@ ISR(_INT1Interrupt)
 
 static void wait_done(void)
 {
-    while (!done && vmcu_now < vmcu_horizon)
+    while (!done && NOW < HORIZON)
         Idle();
 }
 
@@ -73,7 +78,7 @@ void fw_nesting(int nstdis, unsigned prio_t2, unsigned prio_t3)
     T2CON = 0x8000;
     T3CON = 0x8000;
     wait_done();
-    while (vmcu_now < vmcu_horizon && (IFS0bits.T2IF || IFS0bits.T3IF))
+    while (NOW < HORIZON && (IFS0bits.T2IF || IFS0bits.T3IF))
         Idle();
 }
 
@@ -99,7 +104,7 @@ void fw_latency(void)
     IPC0bits.INT0IP = 4;
     IFS0bits.INT0IF = 0;
     IEC0bits.INT0IE = 1;
-    while (!done && vmcu_now < vmcu_horizon)
+    while (!done && NOW < HORIZON)
         (void)PORTB; /* one register access a turn */
     note(N_MAIN, 0);
 }
@@ -113,11 +118,11 @@ void fw_disi(uint16_t cycles)
     IPC4bits.INT1IP = 7;
     IEC0bits.INT0IE = 1;
     IEC1bits.INT1IE = 1;
-    while (vmcu_now < 10000u)
+    while (NOW < 10000u)
         (void)PORTB;
     __builtin_disi(cycles);
     note(N_DISI, (long)DISICNT);
-    while (!done && vmcu_now < vmcu_horizon)
+    while (!done && NOW < HORIZON)
         (void)PORTB;
     note(N_DONE, 0);
 }
@@ -183,13 +188,13 @@ int fw_wdt_main(void)
     note(N_START, (long)RCON);
     if (fw_starts > 1)
         return 0;
-    uint64_t end = vmcu_now + PROTO_FCY_HZ / 1000u * 12u; /* 12 ms, past the watchdog */
+    uint64_t end = NOW + PROTO_FCY_HZ / 1000u * 12u; /* 12 ms, past the watchdog */
     if (fw_how == 3) {
         Idle(); /* nothing enabled: only the watchdog can wake it */
         note(N_DONE, (long)RCON);
         return 0;
     }
-    while (vmcu_now < end) {
+    while (NOW < end) {
         (void)PORTB;
         if (fw_how == 2)
             ClrWdt();
@@ -215,7 +220,7 @@ int fw_reset_main(void)
         IEC0bits.IC1IE = 1;
         IFS0bits.IC1IF = 1;
     }
-    while (vmcu_now < vmcu_horizon)
+    while (NOW < HORIZON)
         Idle();
     return 0;
 }

@@ -164,8 +164,9 @@ def gen_header(dev: Device) -> str:
         "gen_device.py: do not edit. */",
         "/*",
         f" * The {dev.name} as the firmware sees it on the virtual dsPIC30F: XC16's SFR names",
-        " * and bit fields. Each name is an lvalue reached through an accessor that first",
-        " * synchronises the peripheral models (firmware/vmcu/include/vmcu_sfr.h, docs/vmcu.md).",
+        " * and bit fields. Each name is a word of the SFR file, plain memory as on the chip;",
+        " * the vmcu sees every access to it through the firmware's points",
+        " * (firmware/vmcu/include/vmcu_sfr.h, docs/vmcu.md).",
         " */",
         f"#ifndef {guard}",
         f"#define {guard}",
@@ -179,13 +180,11 @@ def gen_header(dev: Device) -> str:
     ]
     # All bit-field types first: a register macro must not be defined before a struct
     # whose members could be spelled like it.
-    macros = ["/* The registers: each name is an lvalue behind a synchronising accessor. */"]
+    macros = ["/* The registers: each name is a word of the SFR file (include/vmcu_sfr.h). */"]
     for s in dev.sfrs:
-        acc = {"plain": "vmcu_sfr_rw", "pop": "vmcu_sfr_pop", "strobe": "vmcu_sfr_strobe"}[
-            s.kind
-        ]
+        word = f"vmcu_sfr_file[0x{s.addr:04X}u >> 1]"
         out.append(f"/* {s.name} at 0x{s.addr:04X}, reset 0x{s.reset:04X} */")
-        macros.append(f"#define {s.name} (*{acc}(0x{s.addr:04X}u))")
+        macros.append(f"#define {s.name} ({word})")
         if s.has_bits_struct():
             tname = f"{s.name}BITS"
             if s.alts:
@@ -204,9 +203,7 @@ def gen_header(dev: Device) -> str:
             if s.kind == "strobe":
                 macros.append(f"/* no {s.name}bits: write {s.name} as a whole word */")
             else:
-                macros.append(
-                    f"#define {s.name}bits (*(volatile {tname} *){acc}(0x{s.addr:04X}u))"
-                )
+                macros.append(f"#define {s.name}bits (*(volatile {tname} *)&{word})")
         out.append("")
     out.extend(macros)
     out.append("")
