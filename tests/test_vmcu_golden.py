@@ -21,3 +21,11 @@ def test_a_timed_bench_log_is_identical_to_the_recorded_one(name):
         f"{name}: {', '.join(differing)} differ from {RECORD.name}; recorded "
         f"{ {k: recorded.get(k) for k in differing} }, now { {k: got.get(k) for k in differing} }"
         " (python -m tests.timed_trace_support --dump DIR writes the whole logs to diff)")
+
+
+@pytest.mark.parametrize("name", sorted(SCENARIOS))
+def test_the_points_inline_fast_path_changes_nothing_but_speed(name, monkeypatch):
+    """Every point through the slow path (as under arrival fuzzing) gives the same log."""
+    monkeypatch.setenv("HIL_VMCU_SLOW_POINTS", "1")
+    recorded = json.loads(RECORD.read_text())[name]
+    assert digests(name) == recorded

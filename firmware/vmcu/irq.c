@@ -118,6 +118,9 @@ void vmcu_irq_attach(void)
         if (k < MAX_WORDS)
             source_of[k][irqs[i].ifs_bit & 15u] = (int8_t)i;
         ipc_w[i] = (uint16_t)((irqs[i].ipc >> 1) & (VMCU_SFR_WORDS - 1u));
+        vmcu_sfr_irq_word(irqs[i].ifs);
+        vmcu_sfr_irq_word(irqs[i].iec);
+        vmcu_sfr_irq_word(irqs[i].ipc);
     }
     const vmcu_reg_info_t *sr = vmcu_reg_find("SR");
     const vmcu_reg_info_t *corcon = vmcu_reg_find("CORCON");
@@ -125,6 +128,12 @@ void vmcu_irq_attach(void)
     sr_addr = sr ? sr->addr : 0;
     corcon_addr = corcon ? corcon->addr : 0;
     intcon1_addr = intcon1 ? intcon1->addr : 0;
+    if (sr_addr)
+        vmcu_sfr_irq_word(sr_addr);
+    if (corcon_addr)
+        vmcu_sfr_irq_word(corcon_addr);
+    if (intcon1_addr)
+        vmcu_sfr_irq_word(intcon1_addr);
 }
 
 void vmcu_irq_reset(void)

@@ -12,6 +12,7 @@
 /* ------------------------------------------------------------------ timers (TMR1..TMR3) */
 
 #define VMCU_TIMER_LISTENERS 2
+#define VMCU_TIMER_CAPTURES 4 /* input-capture channels on one time base */
 
 typedef struct vmcu_timer {
     vmcu_source_t src; /* period-match events (only while TxIF is clear) */
@@ -27,6 +28,11 @@ typedef struct vmcu_timer {
     void (*listen[VMCU_TIMER_LISTENERS])(void *ctx);
     void *listen_ctx[VMCU_TIMER_LISTENERS];
     uint8_t nlisten;
+    /* Models that read the count at past instants (input capture, computed lazily): told
+     * before TMRx, PRx or TxCON change, to catch up with the old settings. */
+    void (*before[VMCU_TIMER_CAPTURES])(void *ctx);
+    void *before_ctx[VMCU_TIMER_CAPTURES];
+    uint8_t nbefore;
 } vmcu_timer_t;
 
 /* Attach a timer to its TMRx/PRx/TxCON registers and interrupt source. */
@@ -39,11 +45,14 @@ uint16_t vmcu_timer_value(const vmcu_timer_t *t, vmcu_time_t at);
 vmcu_time_t vmcu_timer_next_match(const vmcu_timer_t *t, uint16_t v, vmcu_time_t after);
 /* Call fn(ctx) after every change of the timer's settings or count. */
 void vmcu_timer_listen(vmcu_timer_t *t, void (*fn)(void *ctx), void *ctx);
+/* Call fn(ctx) just before every change of the timer's settings or count. */
+void vmcu_timer_listen_before(vmcu_timer_t *t, void (*fn)(void *ctx), void *ctx);
 
 /* ------------------------------------------------------------------ input capture */
 
 typedef struct vmcu_icap {
-    vmcu_source_t src; /* the next capturing edge of its pin */
+    vmcu_source_t src; /* the next capture that interrupts (the others are computed lazily) */
+    vmcu_time_t edge_t; /* the time of the next capturing edge, next_k */
     uint16_t buf, con;
     int irq;
     vmcu_timer_t *tmr2, *tmr3;
@@ -54,7 +63,7 @@ typedef struct vmcu_icap {
     uint8_t ici_n;   /* captures towards the next interrupt */
     uint8_t blocked; /* overflowed: nothing is captured until the FIFO is read empty */
     uint32_t k_done; /* edges of the current encoder segment already looked at */
-    uint32_t next_k; /* the next capturing edge (at src.next), UINT32_MAX if none */
+    uint32_t next_k; /* the next capturing edge (at edge_t), UINT32_MAX if none */
     /* Capturing edges are `step` apart (4: one kind of edge of the pin; 2: both); their
      * times t0 + ceil(k * dur / n) follow by adding dq, dr to the quotient q and remainder r
      * of k * dur + n - 1 (inc = 0: the segment is too long for that, divide). */

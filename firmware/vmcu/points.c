@@ -11,8 +11,7 @@
  * jitter or stretch to every point.
  *
  * Volatile accesses come here whatever the mode, by address: the SFR file's words are the
- * registers (sfr.c), anything else is a variable an ISR shares, a data point. In the
- * sanitizer build AddressSanitizer's checks are calls, and they come here first too.
+ * registers (sfr.c), anything else is a variable an ISR shares, a data point.
  */
 #include <stdint.h>
 
@@ -96,59 +95,3 @@ void vmcu_range_access(void *p, unsigned long size)
     if (sfr_word(p) < 0)
         data_point();
 }
-
-/* ------------------------------------------------------------------ the sanitizer build */
-
-/* AddressSanitizer's own checks (libasan), called after the vmcu has seen the access. */
-#define ASAN(kind, size) \
-    void __asan_##kind##size(uintptr_t p); \
-    void vmcu_asan_##kind##size(uintptr_t p); \
-    void vmcu_asan_##kind##size(uintptr_t p) \
-    { \
-        vmcu_asan_access((const void *)p, #kind[0] == 's'); \
-        __asan_##kind##size(p); \
-    }
-
-#if defined(__SANITIZE_ADDRESS__)
-/* A data access of the firmware outside its stack costs a data point, as in the timed build;
- * a register access is a register access. */
-static void vmcu_asan_access(const void *p, int store)
-{
-    int w = sfr_word(p);
-    if (w >= 0) {
-        if (store)
-            vmcu_sfr_write((unsigned)w);
-        else
-            vmcu_sfr_read((unsigned)w);
-        return;
-    }
-    if (!vmcu_on_firmware_stack(p))
-        data_point();
-}
-ASAN(load, 1)
-ASAN(load, 2)
-ASAN(load, 4)
-ASAN(load, 8)
-ASAN(load, 16)
-ASAN(store, 1)
-ASAN(store, 2)
-ASAN(store, 4)
-ASAN(store, 8)
-ASAN(store, 16)
-
-/* Accesses of other sizes (a struct copy). */
-void __asan_loadN(uintptr_t p, uintptr_t size);
-void __asan_storeN(uintptr_t p, uintptr_t size);
-void vmcu_asan_loadN(uintptr_t p, uintptr_t size);
-void vmcu_asan_loadN(uintptr_t p, uintptr_t size)
-{
-    vmcu_asan_access((const void *)p, 0);
-    __asan_loadN(p, size);
-}
-void vmcu_asan_storeN(uintptr_t p, uintptr_t size);
-void vmcu_asan_storeN(uintptr_t p, uintptr_t size)
-{
-    vmcu_asan_access((const void *)p, 1);
-    __asan_storeN(p, size);
-}
-#endif

@@ -111,18 +111,8 @@ int vmcu_can_reset(void)
     return armed;
 }
 
-/* The top of the stack the firmware runs on (its frames lie below vmcu_run_firmware's). */
-static uintptr_t fw_stack_top;
-
-int vmcu_on_firmware_stack(const void *p)
-{
-    uintptr_t a = (uintptr_t)p;
-    return fw_stack_top != 0 && a < fw_stack_top && a >= (uintptr_t)__builtin_frame_address(0);
-}
-
 void vmcu_run_firmware(int (*fw_main)(void))
 {
-    fw_stack_top = (uintptr_t)__builtin_frame_address(0);
     take_snapshot();
     armed = 1;
     /* A device reset comes back here (nothing below setjmp keeps a value across it). */

@@ -37,17 +37,19 @@ VMCU_NODE_LDFLAGS := -shared -Wl,--version-script=$(CURDIR)/vmcu/node.map
 # A node's firmware objects (docs/vmcu.md "Time", "Watchdog and resets") are compiled a second
 # time, into $(BUILD)/nodeobj, with the compiler's instrumentation: SanitizerCoverage's
 # trace-pc at every basic block and ThreadSanitizer's at every load and store (volatile ones
-# apart) — in the sanitizer build AddressSanitizer's checks as calls instead, since ASan
-# excludes TSan. The point compiler (tools/points.py) then writes the timing points inline
-# into the assembly, with the costs of costs.toml (no TSan runtime is linked: points.c answers
-# what is left). The objects are then linked into one relocatable object whose data sections
-# are renamed fw_data, fw_data_rel, fw_data_rel_local and fw_bss, so that reset.c can restore
-# them.
-ifeq ($(SAN),1)
-VMCU_ACCESS_FLAGS := --param=asan-instrumentation-with-call-threshold=0
-else
+# apart). The point compiler (tools/points.py) then writes the timing points inline into the
+# assembly, with the costs of costs.toml (no TSan runtime is linked: points.c answers what is
+# left). The objects are then linked into one relocatable object whose data sections are
+# renamed fw_data, fw_data_rel, fw_data_rel_local and fw_bss, so that reset.c can restore
+# them. In the sanitizer build the firmware keeps this instrumentation and gets UBSan (bounds,
+# overflow, ...) but not ASan, which cannot be combined with TSan's instrumentation and, with
+# its checks as calls, drops repeated checks of one address — the register accesses need
+# every one; the vmcu, the engine and the tests around the firmware run under ASan+UBSan, and
+# the firmware's own modules under ASan in their unit tests and the fuzz harnesses.
 VMCU_ACCESS_FLAGS := -fsanitize=thread --param=tsan-instrument-func-entry-exit=0 \
                      --param=tsan-distinguish-volatile=1
+ifeq ($(SAN),1)
+VMCU_FW_SANFLAGS := -fsanitize=undefined -fno-sanitize-recover=all -fno-omit-frame-pointer
 endif
 VMCU_POINT_FLAGS := -fsanitize-coverage=trace-pc $(VMCU_ACCESS_FLAGS)
 VMCU_POINTS := vmcu/tools/points.py
@@ -67,10 +69,10 @@ $(BUILD)/obj/vmcu/timing.o: $(VMCU_COSTS) $(VMCU_POINTS)
 # assemble $@. The dependency file is named for $@.
 define vmcu_points_compile
 	@mkdir -p $(dir $@)
-	$(HOSTCC) $(CFLAGS) $(2) $(CPPFLAGS_$(firstword $(subst /, ,$<))) -MF $(@:.o=.d) -MT $@ \
-	    -S $< -o $@.s
+	$(HOSTCC) $(filter-out $(SANFLAGS),$(CFLAGS)) $(VMCU_FW_SANFLAGS) $(2) \
+	    $(CPPFLAGS_$(firstword $(subst /, ,$<))) -MF $(@:.o=.d) -MT $@ -S $< -o $@.s
 	python3 $(VMCU_POINTS) --mode $(1) --costs $(VMCU_COSTS) $@.s $@.p.s
-	$(HOSTCC) $(SANFLAGS) -c $@.p.s -o $@
+	$(HOSTCC) -c $@.p.s -o $@
 	@rm -f $@.s $@.p.s
 endef
 

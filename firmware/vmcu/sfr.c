@@ -12,8 +12,9 @@
  * committed at the next point — by then the store has happened — where the masks are
  * applied and the register's model runs. So each access is known exactly: no shadow
  * comparison of registers the firmware may or may not have stored to. A FIFO read
- * (UxRXREG, ICxBUF) pops at the next point, a transmit-register store (UxTXREG) is pushed
- * there, one push per store, also of the same byte twice. ISR exit and Idle() commit too.
+ * (UxRXREG, ICxBUF) pops at once (the load still reads what it came for), a
+ * transmit-register store (UxTXREG) is pushed at the next point, one push per store, also of
+ * the same byte twice. ISR exit and Idle() commit too.
  */
 #include <stdio.h>
 #include <string.h>
@@ -37,12 +38,34 @@ static void (*refresh_fn[VMCU_SFR_WORDS])(void *ctx, uint16_t addr);
 static void *refresh_ctx[VMCU_SFR_WORDS];
 /* Each word's kind (enum vmcu_reg_kind), for the access that needs to know. */
 static uint8_t kind_of[VMCU_SFR_WORDS];
+/* 1: a word of the interrupt controller or the CPU priority (irq.c): a store to it may make
+ * an interrupt takeable, so the next timing point looks. Other models tell the points
+ * themselves what their writes change (vmcu_source_at, vmcu_irq_raise). */
+static uint8_t irq_word[VMCU_SFR_WORDS];
 
-/* The access whose effect is still to come: at most one, since every access commits the one
+void vmcu_sfr_irq_word(uint16_t addr)
+{
+    irq_word[WORD(addr)] = 1;
+}
+
+/* The store whose effect is still to come: at most one, since every access commits the one
  * before it (an ISR's own accesses are committed at its exit). */
-enum { PENDING_NONE = 0, PENDING_WRITE, PENDING_POP, PENDING_STROBE };
+enum { PENDING_NONE = 0, PENDING_WRITE, PENDING_STROBE };
 static uint8_t pending_kind;
 static unsigned pending_w;
+/* A FIFO read pops at once, but the load that follows the point still reads the value it
+ * came for: the word shows that value until the next look at the SFR file (stale_w), and
+ * its shadow the FIFO's new top. */
+#define NONE_STALE VMCU_SFR_WORDS
+static unsigned stale_w = NONE_STALE;
+
+static inline void fresh(void)
+{
+    if (__builtin_expect(stale_w != NONE_STALE, 0)) {
+        mem[stale_w] = shadow[stale_w];
+        stale_w = NONE_STALE;
+    }
+}
 
 /* Firmware that touches registers this often without sleeping is polling, which the contract
  * forbids and which would freeze virtual time for ever. */
@@ -77,7 +100,8 @@ static void commit_word(unsigned w)
     mem[w] = v;
     shadow[w] = v;
     spin = 0;
-    vmcu_timing_dirty();
+    if (irq_word[w])
+        vmcu_timing_dirty();
     if (hooks[w].write != NULL && v != old)
         hooks[w].write(hooks[w].ctx, (uint16_t)(w << 1), old, v);
 }
@@ -91,16 +115,10 @@ static __attribute__((noinline)) void commit(void)
     case PENDING_WRITE:
         commit_word(w);
         break;
-    case PENDING_POP:
-        vmcu_timing_dirty();
-        if (hooks[w].pop != NULL)
-            hooks[w].pop(hooks[w].ctx, (uint16_t)(w << 1));
-        break;
     case PENDING_STROBE: {
         uint16_t v = mem[w];
         mem[w] = shadow[w]; /* the register reads as before; the byte went to the FIFO */
         spin = 0;
-        vmcu_timing_dirty();
         if (hooks[w].strobe != NULL)
             hooks[w].strobe(hooks[w].ctx, (uint16_t)(w << 1), v);
         break;
@@ -112,6 +130,7 @@ static __attribute__((noinline)) void commit(void)
 
 void vmcu_sfr_commit_pending(void)
 {
+    fresh();
     if (__builtin_expect(pending_kind != PENDING_NONE, 0))
         commit();
 }
@@ -172,12 +191,23 @@ static inline void set_pending(unsigned w, unsigned k)
     vmcu_timing_commit_next();
 }
 
+static __attribute__((noinline)) void pop(unsigned w)
+{
+    uint16_t seen = mem[w];
+    if (hooks[w].pop != NULL)
+        hooks[w].pop(hooks[w].ctx, (uint16_t)(w << 1));
+    if (mem[w] != seen) {
+        mem[w] = seen;
+        stale_w = w;
+    }
+}
+
 void vmcu_sfr_read(unsigned w)
 {
     sync();
     refresh(w);
     if (__builtin_expect(kind_of[w] == VMCU_REG_POP, 0))
-        set_pending(w, PENDING_POP);
+        pop(w);
 }
 
 void vmcu_sfr_write(unsigned w)
@@ -210,6 +240,7 @@ void vmcu_sfr_reset(void)
     for (size_t i = 0; i < tables->nregs; i++)
         vmcu_reg_set(tables->regs[i].addr, tables->regs[i].reset);
     pending_kind = PENDING_NONE;
+    stale_w = NONE_STALE;
 }
 
 const vmcu_reg_info_t *vmcu_reg_find(const char *name)

@@ -91,6 +91,21 @@ void vmcu_timer_listen(vmcu_timer_t *t, void (*fn)(void *ctx), void *ctx)
     }
 }
 
+void vmcu_timer_listen_before(vmcu_timer_t *t, void (*fn)(void *ctx), void *ctx)
+{
+    if (t->nbefore < VMCU_TIMER_CAPTURES) {
+        t->before[t->nbefore] = fn;
+        t->before_ctx[t->nbefore] = ctx;
+        t->nbefore++;
+    }
+}
+
+static void changing(vmcu_timer_t *t)
+{
+    for (unsigned k = 0; k < t->nbefore; k++)
+        t->before[k](t->before_ctx[k]);
+}
+
 static void changed(vmcu_timer_t *t)
 {
     for (unsigned k = 0; k < t->nlisten; k++)
@@ -142,6 +157,7 @@ static void tmr_write(void *ctx, uint16_t addr, uint16_t old, uint16_t val)
     (void)addr;
     (void)old;
     vmcu_timer_t *t = ctx;
+    changing(t);
     t->tmr_base = val; /* a write also clears the prescaler */
     t->t_base = vmcu_now;
     schedule(t);
@@ -153,6 +169,7 @@ static void pr_write(void *ctx, uint16_t addr, uint16_t old, uint16_t val)
     (void)addr;
     (void)val;
     vmcu_timer_t *t = ctx;
+    changing(t);
     /* Count up to now with the old period, then go on with the new one. */
     vmcu_reg_set(t->pr, old);
     rebase(t);
@@ -165,6 +182,7 @@ static void con_write(void *ctx, uint16_t addr, uint16_t old, uint16_t val)
 {
     (void)addr;
     vmcu_timer_t *t = ctx;
+    changing(t);
     if (t->running)
         rebase(t);
     int run = (val & TON) && !(val & TCS) && !(val & TGATE);

@@ -158,6 +158,9 @@ void vmcu_sfr_read(unsigned w);
 void vmcu_sfr_write(unsigned w);
 /* Idle() was entered: the firmware is not polling. */
 void vmcu_sfr_idle_entered(void);
+/* The register at addr belongs to the interrupt controller or the CPU priority: a store to
+ * it makes the next timing point look for an interrupt to take. */
+void vmcu_sfr_irq_word(uint16_t addr);
 /* Reset the SFR file to the device's reset values (hooks stay attached). */
 void vmcu_sfr_reset(void);
 
@@ -567,8 +570,6 @@ vmcu_time_t vmcu_wdt_period(void);
 /* Run the firmware's main() from a restart point: a device reset comes back here and calls
  * it again. Returns when main() returns. */
 void vmcu_run_firmware(int (*fw_main)(void));
-/* 1 if p lies on the stack the firmware runs on (above the caller's frame). */
-int vmcu_on_firmware_stack(const void *p);
 /* Reset the device now, in place: fresh .data/.bss, SFRs at their reset values with RCON's
  * cause bit, models reset, the world (inputs, time, the control link) kept; the firmware
  * starts again from vmcu_run_firmware(). Without a restart point (a C test of the models)

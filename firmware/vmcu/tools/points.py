@@ -7,7 +7,7 @@ same code with the vmcu's points written inline out (docs/vmcu.md "Time", "Speed
 A node's firmware is compiled to assembly with the compiler's own instrumentation:
 SanitizerCoverage's trace-pc (a call at the start of every basic block) and ThreadSanitizer's
 (a call before every load and store of memory that is not a local variable; volatile ones
-apart) — or, in the sanitizer build, AddressSanitizer's checks as calls. Every such call is a
+apart). Every such call is a
 place where every caller-saved register and the flags are dead, so it can be replaced by code
 that uses them. This tool replaces each one:
 
@@ -22,8 +22,6 @@ that uses them. This tool replaces each one:
                           whether it is a register (the SFR file: refresh, commit, pop,
                           strobe) or a shared variable (a data point)
   range access            vmcu_range_access (a struct copy)
-  ASan check              vmcu_asan_loadN / vmcu_asan_storeN: as the volatile case, then
-                          AddressSanitizer's own check
 
 In the zero-time build (--mode zero) block and data points are left out; only register
 accesses reach the vmcu. The result is assembled as usual. Anything the tool does not
@@ -44,7 +42,6 @@ CALL = re.compile(r"^(\s*)(call|jmp)\s+([A-Za-z_.$][\w.$]*)(@PLT)?\s*$")
 LABEL = re.compile(r"^([A-Za-z_.$][\w.$]*):")
 INSN = re.compile(r"^\s+([a-z][a-z0-9]*)\b(.*)$")
 TSAN = re.compile(r"__tsan_(unaligned_|volatile_)?(read|write)(\d+)$")
-ASAN = re.compile(r"__asan_(load|store)(\d+|N)$")
 
 DEFAULT_COSTS = Path(__file__).resolve().parent.parent / "costs.toml"
 
@@ -113,7 +110,7 @@ class Rewriter:
             if mi is None:
                 continue
             op = mi.group(1)
-            if m and (TSAN.match(m.group(3)) or ASAN.match(m.group(3))):
+            if m and TSAN.match(m.group(3)):
                 continue  # a point of its own
             extra = self.costs.per_insn
             if m and m.group(2) == "call":
@@ -171,9 +168,6 @@ class Rewriter:
                 return [f"{indent}movl\t${size}, %esi",
                         f"{indent}call\tvmcu_wide_{rw}@PLT"]
             return self.point(indent, self.costs.mem, "vmcu_mem_reached")
-        m = ASAN.match(sym)
-        if m:
-            return [f"{indent}call\tvmcu_asan_{m.group(1)}{m.group(2)}@PLT"]
         raise PointError(f"an instrumentation call this tool does not translate: {sym}")
 
     def rewrite(self, text: str) -> str:
@@ -187,7 +181,7 @@ class Rewriter:
                 continue
             indent, kind, sym = m.group(1), m.group(2), m.group(3)
             if not (sym.startswith("__sanitizer_") or sym.startswith("__tsan_")
-                    or ASAN.match(sym)):
+                    or sym.startswith("__asan_")):
                 out.append(line)
                 continue
             body = self.replace(indent, kind, sym, costs.get(i))
