@@ -77,7 +77,7 @@ def build_programs(dest: Path) -> list[Path]:
     for line in _make("-s", "list-programs").split():
         program = Path(line)
         rel = program.relative_to(HOST_BUILD)
-        if not (rel == Path("engine") or rel.parent == Path("nodes")):
+        if not (rel == Path("engine") or rel.parent in (Path("nodes"), Path("nodes/zero"))):
             continue  # C tools of the repository (proto_decode, benchmarks): not the rig's
         (dest / rel).parent.mkdir(parents=True, exist_ok=True)
         written.append(Path(shutil.copy2(program, dest / rel)))

@@ -45,6 +45,7 @@ $(BUILD)/nodes/dsodo.so: $(BUILD)/nodeobj/dsodo.fw.o $(VMCU_NODE_OBJS) $(VMCU_BO
 	$(HOSTCC) $(LDFLAGS) $(VMCU_NODE_LDFLAGS) $(filter %.o,$^) -o $@ $(LDLIBS)
 
 PROGRAMS += $(BUILD)/nodes/dsodo.so
+$(eval $(call vmcu_zero_node,dsodo,$(DSODO_NODE_FW_OBJS),$(VMCU_BOARD_DSODO_OBJS)))
 endif
 endif
 

@@ -46,6 +46,7 @@ $(BUILD)/nodes/dspid.so: $(BUILD)/nodeobj/dspid.fw.o $(VMCU_NODE_OBJS) $(VMCU_BO
 	$(HOSTCC) $(LDFLAGS) $(VMCU_NODE_LDFLAGS) $(filter %.o,$^) -o $@ $(LDLIBS)
 
 PROGRAMS += $(BUILD)/nodes/dspid.so
+$(eval $(call vmcu_zero_node,dspid,$(DSPID_NODE_FW_OBJS),$(VMCU_BOARD_DSPID_OBJS)))
 
 # A board flashed with an older image (the bring-up station's `wrong_firmware` fault,
 # docs/bringup.md): dspid.so with another version string, nothing else changed.

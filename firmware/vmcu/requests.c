@@ -393,7 +393,11 @@ void vmcu_link_request(uint8_t type, const uint8_t *p, size_t n)
                           .retfie = (uint16_t)vmcu_le(p + 9, 2),
                           .jitter = (uint16_t)vmcu_le(p + 11, 2),
                           .stretch = (uint16_t)vmcu_le(p + 13, 2)};
-        vmcu_timing_set(p[0], &c, vmcu_le(p + 15, 8));
+        if (vmcu_timing_set(p[0], &c, vmcu_le(p + 15, 8)) != 0)
+            vmcu_link_error(LINK_ERR_MALFORMED,
+                            "timed mode on a zero-time build (nodes/zero/*.so has no timing "
+                            "points): load the node's timed build",
+                            NULL);
         return;
     }
     case LINK_RESET:

@@ -79,6 +79,27 @@ endef
 $(BUILD)/nodeobj/%.o: %.c $(VMCU_POINTS) $(VMCU_COSTS)
 	$(call vmcu_points_compile,timed,$(VMCU_POINT_FLAGS))
 
+# The zero-time build of a node (docs/vmcu.md "Time"): the same firmware compiled without
+# block and data points, only its register accesses reaching the vmcu, into $(BUILD)/zeroobj,
+# linked as $(BUILD)/nodes/zero/NAME.so with vmcu/zero_build.c (which makes it refuse the
+# timed mode). The engine loads it for a zero-time node (hil/engine/process.py).
+$(BUILD)/zeroobj/%.o: %.c $(VMCU_POINTS) $(VMCU_COSTS)
+	$(call vmcu_points_compile,zero,$(VMCU_ACCESS_FLAGS))
+
+# $(eval $(call vmcu_zero_node,NAME,NODE_FW_OBJS,BOARD_OBJS)): nodes/zero/NAME.so from the
+# firmware objects a timed node of that name is made of ($(BUILD)/nodeobj/...; the generated
+# configuration words are the same object in both).
+define vmcu_zero_node
+$(BUILD)/zeroobj/$(1).fw.o: $(patsubst $(BUILD)/nodeobj/%,$(BUILD)/zeroobj/%,\
+                              $(filter-out %/config_words.o,$(2))) $(filter %/config_words.o,$(2))
+	$$(vmcu_firmware_object)
+$(BUILD)/nodes/zero/$(1).so: $(BUILD)/zeroobj/$(1).fw.o $(BUILD)/obj/vmcu/zero_build.o \
+                             $(VMCU_NODE_OBJS) $(3) vmcu/node.map
+	@mkdir -p $$(dir $$@)
+	$$(HOSTCC) $$(LDFLAGS) $$(VMCU_NODE_LDFLAGS) $$(filter %.o,$$^) -o $$@ $$(LDLIBS)
+PROGRAMS += $(BUILD)/nodes/zero/$(1).so
+endef
+
 # The configuration words of a firmware (tools/gen_config.py): <part>/config_bits.c.
 $(BUILD)/nodeobj/%/config_words.c: %/config_bits.c vmcu/tools/gen_config.py
 	@mkdir -p $(dir $@)

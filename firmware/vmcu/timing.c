@@ -96,12 +96,15 @@ static void points_update(void)
     vmcu_timing_dirty();
 }
 
-void vmcu_timing_set(int timed, const vmcu_costs_t *costs, uint64_t seed)
+int vmcu_timing_set(int timed, const vmcu_costs_t *costs, uint64_t seed)
 {
+    if (timed && &vmcu_zero_time_build != NULL)
+        return -1; /* no points in this firmware: it would take no time, or half of it */
     vmcu_timed = timed != 0;
     vmcu_costs = costs != NULL ? *costs : vmcu_costs_default;
     rng_state = seed;
     points_update();
+    return 0;
 }
 
 void vmcu_timing_switched_out(int out)

@@ -498,8 +498,11 @@ extern vmcu_costs_t vmcu_costs;
 extern const vmcu_costs_t vmcu_costs_default;
 /* The timing points' fast path runs while vmcu_now + cost < vmcu_deadline. */
 extern VMCU_LOCAL vmcu_time_t vmcu_deadline;
-/* Select the mode and the costs (NULL: the defaults); seed drives the jitter. */
-void vmcu_timing_set(int timed, const vmcu_costs_t *costs, uint64_t seed);
+/* Select the mode and the costs (NULL: the defaults); seed drives the jitter. -1 (nothing
+ * changed) for the timed mode on a zero-time build (vmcu_zero_time_build). */
+int vmcu_timing_set(int timed, const vmcu_costs_t *costs, uint64_t seed);
+/* Defined (1) only in a zero-time build of a node: its firmware has no timing points. */
+extern const int vmcu_zero_time_build __attribute__((weak));
 /* A source's next event moved earlier, to t (vmcu_source_at): the points' deadline too. */
 void vmcu_timing_event_at(vmcu_time_t t);
 /* Something changed that may make an interrupt takeable: look at the next timing point. */

@@ -163,10 +163,16 @@ def engine_program() -> Path:
     return build_dir() / "engine"
 
 
-def node_object(firmware: str) -> Path:
-    """The node object of a firmware: "dspid" -> <build>/nodes/dspid.so (a path as is)."""
+def node_object(firmware: str, timing: str = "timed") -> Path:
+    """The node object of a firmware: "dspid" -> <build>/nodes/dspid.so (a path as is). A
+    zero-time node gets the zero-time build, <build>/nodes/zero/dspid.so, where there is one:
+    its firmware has no timing points, so it runs faster (docs/vmcu.md "Time")."""
     if "/" in firmware or firmware.endswith(".so"):
         return Path(firmware)
+    if timing == "zero":
+        zero = build_dir() / "nodes" / "zero" / f"{firmware}.so"
+        if zero.exists():
+            return zero
     return build_dir() / "nodes" / f"{firmware}.so"
 
 
@@ -342,9 +348,11 @@ class EngineProcess:
             raise SimLinkError(e.code, e.text)
         return obj, out
 
-    def add_node(self, name: str, firmware: str, fcy_hz: int = 0) -> NodeInfo:
-        """Load a node (before start); its NodeInfo."""
-        path = node_object(firmware)
+    def add_node(self, name: str, firmware: str, fcy_hz: int = 0,
+                 timing: str = "timed") -> NodeInfo:
+        """Load a node (before start); its NodeInfo. A zero-time node (timing "zero") is the
+        firmware's zero-time build where there is one."""
+        path = node_object(firmware, timing)
         if not path.exists():
             known = ", ".join(built_firmwares()) or "none"
             raise SimError(f"{path} is not built ({how_to_build()}); firmwares built: "

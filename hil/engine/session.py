@@ -355,7 +355,7 @@ class BenchSession:
         try:
             handles = []
             for i, spec in enumerate(bench.nodes):
-                info = eng.add_node(spec.name, spec.firmware, spec.fcy_hz)
+                info = eng.add_node(spec.name, spec.firmware, spec.fcy_hz, spec.timing)
                 handles.append(NodeHandle(None, i, spec.name, spec.firmware, info))
             for i, spec in enumerate(bench.nodes):
                 for pin, level in spec.presets.items():

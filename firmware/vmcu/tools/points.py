@@ -18,9 +18,11 @@ that uses them. This tool replaces each one:
                           (vmcu_block_reached)
   plain load/store        a *data point*: the same with the cost of a data access; accesses
                           wider than 16 bits go through vmcu_wide_access (two 16-bit halves)
-  volatile load/store     vmcu_vol_readN / vmcu_vol_writeN: the vmcu decides by the address
-                          whether it is a register (the SFR file: refresh, commit, pop,
-                          strobe) or a shared variable (a data point)
+  volatile load/store     a register of the SFR file, where the code says which (the address
+                          traced back through the instructions that set %rdi): vmcu_sfr_read
+                          / vmcu_sfr_write with its word (refresh, commit, pop, strobe); a
+                          variable the code names: a data point; else vmcu_vol_readN /
+                          vmcu_vol_writeN, which decide by the address
   range access            vmcu_range_access (a struct copy)
 
 In the zero-time build (--mode zero) block and data points are left out; only register
@@ -44,6 +46,8 @@ INSN = re.compile(r"^\s+([a-z][a-z0-9]*)\b(.*)$")
 TSAN = re.compile(r"__tsan_(unaligned_|volatile_)?(read|write)(\d+)$")
 
 DEFAULT_COSTS = Path(__file__).resolve().parent.parent / "costs.toml"
+# The firmware's name for the SFR file (include/vmcu_sfr.h): word w is the register at 2w.
+SFR_FILE = "vmcu_sfr_file"
 
 
 @dataclass
@@ -69,6 +73,139 @@ class Costs:
 
 class PointError(Exception):
     """The assembly holds an instrumentation call this tool cannot translate."""
+
+
+# ------------------------------------------------------------------ where an access points
+
+REGS = {
+    "rax": ("rax", "eax", "ax", "al", "ah"), "rbx": ("rbx", "ebx", "bx", "bl", "bh"),
+    "rcx": ("rcx", "ecx", "cx", "cl", "ch"), "rdx": ("rdx", "edx", "dx", "dl", "dh"),
+    "rsi": ("rsi", "esi", "si", "sil"), "rdi": ("rdi", "edi", "di", "dil"),
+    "rbp": ("rbp", "ebp", "bp", "bpl"), "rsp": ("rsp", "esp", "sp", "spl"),
+    **{f"r{n}": (f"r{n}", f"r{n}d", f"r{n}w", f"r{n}b") for n in range(8, 16)},
+}
+FAMILY = {name: fam for fam, names in REGS.items() for name in names}
+CALLEE_SAVED = {"rbx", "rbp", "r12", "r13", "r14", "r15"}
+# Instructions that read, never write, their last operand.
+READS_LAST = re.compile(r"^(cmp|test|bt|push|ucomis|comis|j|call|prefetch)")
+# Instructions that write registers they do not name (the families they clobber).
+IMPLICIT = [(re.compile(r"^(cltq|cwtl|cbtw)$"), {"rax"}),
+            (re.compile(r"^(cqto|cltd|cwtd)$"), {"rdx"}),
+            (re.compile(r"^(i?mul|i?div)[bwlq]?$"), {"rax", "rdx"}),
+            (re.compile(r"^(rep|movs|stos|lods|scas|cmps)"), {"rcx", "rsi", "rdi", "rax"}),
+            (re.compile(r"^(cpuid|rdtsc|rdtscp|syscall|lahf)$"), {"rax", "rbx", "rcx", "rdx"}),
+            (re.compile(r"^cmpxchg"), {"rax", "rdx"})]
+SYMREF = re.compile(r"^(?:(-?\d+)\+)?([A-Za-z_.$][\w.$]*)(?:\+(-?\d+))?(@GOTPCREL)?\(%rip\)$")
+REGREF = re.compile(r"^(-?\d*)\(%(\w+)\)$")
+
+
+def operands(text: str) -> list[str]:
+    """AT&T operands, split at the commas outside parentheses."""
+    out, depth, cur = [], 0, ""
+    for ch in text:
+        if ch == "(":
+            depth += 1
+        elif ch == ")":
+            depth -= 1
+        if ch == "," and depth == 0:
+            out.append(cur.strip())
+            cur = ""
+        else:
+            cur += ch
+    if cur.strip():
+        out.append(cur.strip())
+    return out
+
+
+def _reg(op: str) -> str | None:
+    return FAMILY.get(op[1:]) if op.startswith("%") else None
+
+
+def writes(line: str) -> set[str]:
+    """The register families an instruction may write (calls: every caller-saved one)."""
+    m = INSN.match(line)
+    if m is None:
+        return set()
+    op, ops = m.group(1), operands(m.group(2).split("#")[0])
+    if op == "call":
+        return set(REGS) - CALLEE_SAVED - {"rsp"}
+    out = set()
+    for pat, fams in IMPLICIT:
+        if pat.match(op):
+            out |= fams
+    if op.startswith("xchg") or op.startswith("xadd"):
+        out |= {r for r in map(_reg, ops) if r}
+    elif ops and not READS_LAST.match(op):
+        r = _reg(ops[-1])
+        if r:
+            out.add(r)
+    return out
+
+
+class Addresses:
+    """What an instrumentation call's %rdi holds, where the function's code says so: a symbol
+    and an offset (a global variable, or a register of the SFR file), else None."""
+
+    def __init__(self, lines: list[str]) -> None:
+        self.lines = lines
+        # Per function: each callee-saved register's definitions (one: a value it keeps).
+        self.defs: dict[int, dict[str, list[int]]] = {}
+        fn_start = 0
+        for i, line in enumerate(lines):
+            if line.startswith("\t.cfi_startproc"):
+                fn_start = i
+                self.defs[fn_start] = {}
+            for r in writes(line) & CALLEE_SAVED:
+                self.defs.setdefault(fn_start, {}).setdefault(r, []).append(i)
+        self.fn_at: list[int] = []
+        fn_start = 0
+        for i, line in enumerate(lines):
+            if line.startswith("\t.cfi_startproc"):
+                fn_start = i
+            self.fn_at.append(fn_start)
+
+    def value(self, reg: str, before: int, depth: int = 0) -> tuple[str, int] | None:
+        """The (symbol, offset) in register family `reg` just before line `before`."""
+        if depth > 8:
+            return None
+        for i in range(before - 1, -1, -1):
+            line = self.lines[i]
+            if LABEL.match(line) or line.startswith("\t.cfi_startproc"):
+                break
+            if reg in writes(line):
+                return self._def_value(reg, i, depth)
+        # Across a label: a callee-saved register defined once in the function keeps it.
+        if reg in CALLEE_SAVED:
+            defs = self.defs.get(self.fn_at[before], {}).get(reg, [])
+            if len(defs) == 1 and defs[0] < before:
+                return self._def_value(reg, defs[0], depth)
+        return None
+
+    def _def_value(self, reg: str, i: int, depth: int) -> tuple[str, int] | None:
+        m = INSN.match(self.lines[i])
+        if m is None:
+            return None
+        op, ops = m.group(1), operands(m.group(2).split("#")[0])
+        if len(ops) != 2 or ops[1] != f"%{reg}":
+            return None
+        src = ops[0]
+        if op == "leaq":
+            s = SYMREF.match(src)
+            if s and not s.group(4):
+                return s.group(2), int(s.group(1) or 0) + int(s.group(3) or 0)
+            r = REGREF.match(src)
+            if r and FAMILY.get(r.group(2)) == r.group(2):
+                v = self.value(r.group(2), i, depth + 1)
+                return (v[0], v[1] + int(r.group(1) or 0)) if v else None
+            return None
+        if op == "movq":
+            s = SYMREF.match(src)
+            if s and s.group(4) and not s.group(1) and not s.group(3):
+                return s.group(2), 0
+            r = _reg(src)
+            if r and src[1:] == r:
+                return self.value(r, i, depth + 1)
+        return None
 
 
 def _is_directive(line: str) -> bool:
@@ -147,7 +284,10 @@ class Rewriter:
         return ([f"{indent}pushq\t%rax", f"{indent}.cfi_adjust_cfa_offset 8"] + body +
                 [f"{indent}popq\t%rax", f"{indent}.cfi_adjust_cfa_offset -8", f"{indent}ret"])
 
-    def replace(self, indent: str, kind: str, sym: str, block_cost: int | None) -> list[str]:
+    def replace(self, indent: str, kind: str, sym: str, block_cost: int | None,
+                where: tuple[str, int] | None = None) -> list[str]:
+        """The code for one instrumentation call; `where` is what its address is known to be
+        (a symbol and an offset), if the code says so."""
         timed = self.mode == "timed"
         if sym == "__sanitizer_cov_trace_pc":
             if not timed:
@@ -160,8 +300,12 @@ class Rewriter:
         m = TSAN.match(sym)
         if m:
             prefix, rw, size = m.group(1) or "", m.group(2), int(m.group(3))
-            if prefix == "volatile_":
-                return [f"{indent}call\tvmcu_vol_{rw}{size}@PLT"]
+            if where is not None and where[0] == SFR_FILE:
+                # A register, known here: straight to the SFR file, its word as the argument.
+                return [f"{indent}movl\t${where[1] // 2}, %edi",
+                        f"{indent}call\tvmcu_sfr_{rw}@PLT"]
+            if prefix == "volatile_" and where is None:
+                return [f"{indent}call\tvmcu_vol_{rw}{size}@PLT"]  # decided by the address
             if not timed:
                 return []
             if size > 2 and self.costs.wide_halves:
@@ -173,6 +317,7 @@ class Rewriter:
     def rewrite(self, text: str) -> str:
         lines = text.splitlines()
         costs = self.block_costs(lines)
+        addresses = Addresses(lines)
         out = []
         for i, line in enumerate(lines):
             m = CALL.match(line)
@@ -184,7 +329,8 @@ class Rewriter:
                     or sym.startswith("__asan_")):
                 out.append(line)
                 continue
-            body = self.replace(indent, kind, sym, costs.get(i))
+            where = addresses.value("rdi", i) if TSAN.match(sym) else None
+            body = self.replace(indent, kind, sym, costs.get(i), where)
             if kind == "jmp":
                 out.extend(self.tail(indent, body) if any("call" in b for b in body)
                            else body + [f"{indent}ret"])
