@@ -28,6 +28,14 @@ MUTANTS = {
         "    counts = odometry_take(&heartbeat_odometry);\n"
         "    IEC0bits.INT0IE = 1;\n",
         "    counts = odometry_take(&heartbeat_odometry);\n")],
+    # The 32-bit speed constant written by the main loop (an `L` command) without masking the
+    # heartbeat ISR that reads it: two 16-bit stores on the chip, an ISR may see half of it.
+    "kvel_unmasked_write": [(
+        "dspid/heartbeat.c",
+        "    IEC0bits.INT0IE = 0;\n"
+        "    heartbeat_meter.kvel = kvel;\n"
+        "    IEC0bits.INT0IE = 1;\n",
+        "    heartbeat_meter.kvel = kvel;\n")],
 }
 
 

@@ -12,7 +12,11 @@ from pathlib import Path
 import pytest
 from firmware_mutants import build_mutant
 
+from hil.engine.torn import TornAccess
 from hil.fuzz import arrival
+from hil.sim import SimMcu
+from hil.sim.link import Costs
+from protocol import Packet
 
 REPRODUCER = Path(__file__).resolve().parents[1] / "fixtures" / "fuzz" / "arrival" / \
     "int0_unmasked_take.json"
@@ -22,7 +26,7 @@ REPRODUCER = Path(__file__).resolve().parents[1] / "fixtures" / "fuzz" / "arriva
 def mutants(tmp_path_factory):
     """name -> HIL_BUILD folder of each mutant (built once, about 20 s each)."""
     return {name: build_mutant(name, tmp_path_factory.mktemp(name))
-            for name in ("capture_priority_1", "int0_unmasked_take")}
+            for name in ("capture_priority_1", "int0_unmasked_take", "kvel_unmasked_write")}
 
 
 def _outliers(samples: list[int]) -> int:
@@ -68,3 +72,34 @@ def test_an_unmasked_take_is_found_by_arrival_fuzzing_and_minimised(mutants, mon
 def test_the_saved_reproducer_passes_on_dspid():
     case = arrival.load(REPRODUCER)
     assert arrival.run_counts(case).passed
+
+
+def _kvel_while_the_heartbeat_reads_it(writes: int, stretch: int = 2000, seed: int = 5) -> None:
+    """`L` commands, the 32-bit speed constant changing in both halves each time, while the
+    1 ms heartbeat reads it (the wheel turns: the speed is computed from it every ms);
+    arrival fuzzing widens the window between a store's halves."""
+    with SimMcu.start("dspid", "--timing", "timed", "--pin", "cs=1", "--pin", "txen=1") as m:
+        m.set_timing(True, Costs(stretch=stretch), seed)
+        m.heartbeat_every(1_000_000)
+        m.encoder_segment(60 * (30 + writes * 3), (30 + writes * 3) * 1_000_000)
+        m.run_for(20_000_000)
+        assert m.read_var("kvel") != 0x0001_2345
+        for k in range(writes):
+            kvel = 0x0001_2345 if k % 2 else 0x0002_6789
+            m.uart_send(Packet("9", "L", kvel.to_bytes(4, "big")).encode())
+            m.run_for(2_700_000)  # 7 bytes at 57600 baud, and the main loop's turn
+        m.run_for(5_000_000)
+        assert m.read_var("kvel") == kvel  # the commands were taken
+
+
+def test_dspid_writes_its_speed_constant_whole_while_the_heartbeat_reads_it():
+    _kvel_while_the_heartbeat_reads_it(400)  # no TornAccess
+
+
+def test_a_speed_constant_written_without_masking_is_a_torn_access(mutants, monkeypatch):
+    monkeypatch.setenv("HIL_BUILD", str(mutants["kvel_unmasked_write"]))
+    with pytest.raises(TornAccess) as e:
+        _kvel_while_the_heartbeat_reads_it(400)
+    text = str(e.value)
+    assert "half-written 32-bit value" in text and "heartbeat_set_kvel" in text
+    assert "speed_meter_update" in text  # the ISR's site, named

@@ -251,6 +251,23 @@ static void record_reset(engine_t *e, const engine_node_t *n, const vmcu_node_ev
     out_end(&e->out.frames, at);
 }
 
+/* A torn access (the timed vmcu's finding), as the control-link v1 TORN frame. */
+static void record_torn(engine_t *e, const engine_node_t *n, const vmcu_node_event_t *ev)
+{
+    size_t name_len = ev->name ? strlen(ev->name) : 0;
+    size_t at = out_begin(&e->out.frames, EL_NODE_OUT);
+    size_t plen = 9 + name_len;
+    uint8_t head[4] = {(uint8_t)n->index, LINK_TORN, (uint8_t)plen, (uint8_t)(plen >> 8)};
+    uint8_t body[9];
+    for (unsigned i = 0; i < 8; i++)
+        body[i] = (uint8_t)(ev->t_ns >> (8 * i));
+    body[8] = ev->a;
+    out_put(&e->out.frames, head, 4);
+    out_put(&e->out.frames, body, sizeof body);
+    out_put(&e->out.frames, ev->name, name_len);
+    out_end(&e->out.frames, at);
+}
+
 /* ------------------------------------------------------------------ routing */
 
 static void route_pin(engine_t *e, engine_node_t *n, const vmcu_node_event_t *ev, uint64_t E)
@@ -360,6 +377,9 @@ static void drain_node(engine_t *e, engine_node_t *n, uint64_t E)
                 break;
             case VMCU_EV_RESET:
                 record_reset(e, n, ev);
+                break;
+            case VMCU_EV_TORN:
+                record_torn(e, n, ev);
                 break;
             default:
                 break; /* UART_TX: the byte went out with its SHIFT */

@@ -65,6 +65,11 @@ static unsigned cpu_priority(void)
     return ipl;
 }
 
+unsigned vmcu_irq_cpu_priority(void)
+{
+    return cpu_priority();
+}
+
 static inline int held(size_t i)
 {
     if (st[i].nholds == 0)

@@ -6,6 +6,8 @@
 
 #include "vmcu.h"
 
+/* The CPU's priority now (SR.IPL, CORCON.IPL3, DISI): 0 in the main loop. */
+unsigned vmcu_irq_cpu_priority(void);
 /* Read the device's vector table and hook the IFS registers. */
 void vmcu_irq_attach(void);
 /* Forget holds and storm counters (power-on). */

@@ -41,7 +41,8 @@ enum {
     LINK_I2C_EVENT = 0x8C, /* a byte the master read, or its STOP (VMCU_EV_I2C) */
     LINK_OC = 0x8D,        /* an output-compare PWM waveform changed (VMCU_EV_OC) */
     LINK_RESET_EVENT = 0x8E, /* the device reset (VMCU_EV_RESET): cause, RCON, why */
-    LINK_STATS = 0x8F      /* now and the counters (READ_STATS's answer) */
+    LINK_STATS = 0x8F,     /* now and the counters (READ_STATS's answer) */
+    LINK_TORN = 0x90       /* a torn access (VMCU_EV_TORN): kind, both sites and the values */
 };
 
 enum {

@@ -145,6 +145,12 @@ void vmcu_link_encode_events(void)
             put_le(e->c, 2);
             put_str(e->name);
             break;
+        case VMCU_EV_TORN:
+            frame(LINK_TORN, 9 + strlen(e->name));
+            put_le(t, 8);
+            put_u8(e->a);
+            put_str(e->name);
+            break;
         case VMCU_EV_OC:
             frame(LINK_OC, 18);
             put_le(t, 8);

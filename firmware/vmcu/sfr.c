@@ -137,6 +137,7 @@ void vmcu_sfr_commit_pending(void)
 
 void vmcu_sfr_boundary(void)
 {
+    vmcu_wide_settle();
     vmcu_sfr_commit_pending();
 }
 

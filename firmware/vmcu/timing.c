@@ -74,6 +74,17 @@ unsigned vmcu_mem_cost(void)
     return c;
 }
 
+unsigned vmcu_window_cost(void)
+{
+    /* The window between the two halves of an access wider than 16 bits is the critical
+     * window itself: under arrival fuzzing the main loop's are stretched every time (a
+     * one-cycle window is found once in tens of thousands of tries otherwise); an ISR's, at
+     * one in 64 as any data access (stretching each would leave the CPU no time). */
+    if (vmcu_costs.stretch == 0 || vmcu_irq_cpu_priority() != 0)
+        return vmcu_mem_cost();
+    return vmcu_costs.mem + (unsigned)(rng_next() % ((uint64_t)vmcu_costs.stretch + 1u));
+}
+
 /* HIL_VMCU_SLOW_POINTS=1: every point takes the slow path, as under arrival fuzzing. The
  * inline fast path must change nothing but speed (tests/test_vmcu_golden.py checks it). */
 static int slow_points_asked(void)
@@ -86,13 +97,13 @@ static int slow_points_asked(void)
     return asked;
 }
 
-static void points_update(void)
+void vmcu_points_update(void)
 {
     vmcu_points_on = vmcu_timed && !switched_out;
     /* Costs other than the built-in ones are charged by the slow path (vmcu_block_cost_of). */
     force_slow = !vmcu_points_on || vmcu_costs.jitter != 0 || vmcu_costs.stretch != 0 ||
                  vmcu_costs.block != VMCU_BUILT_BLOCK || vmcu_costs.mem != VMCU_BUILT_MEM ||
-                 slow_points_asked();
+                 slow_points_asked() || vmcu_wide_halfway;
     vmcu_timing_dirty();
 }
 
@@ -103,14 +114,14 @@ int vmcu_timing_set(int timed, const vmcu_costs_t *costs, uint64_t seed)
     vmcu_timed = timed != 0;
     vmcu_costs = costs != NULL ? *costs : vmcu_costs_default;
     rng_state = seed;
-    points_update();
+    vmcu_points_update();
     return 0;
 }
 
 void vmcu_timing_switched_out(int out)
 {
     switched_out = out;
-    points_update();
+    vmcu_points_update();
 }
 
 void vmcu_timing_reset(void)
@@ -146,7 +157,12 @@ static void deadline_update(void)
 
 void vmcu_point_slow(vmcu_time_t t)
 {
-    vmcu_stats.fw_cycles += t - vmcu_now;
+    /* An access wider than 16 bits under way finishes first (its second half may take time
+     * and interrupts); this point's own cost comes after it. */
+    vmcu_time_t cost = t - vmcu_now;
+    vmcu_wide_settle();
+    t = vmcu_now + cost;
+    vmcu_stats.fw_cycles += cost;
     /* A register store since the last point: it is done now (and may run a model). */
     vmcu_sfr_commit_pending();
     if (!vmcu_sched_dirty && t < next_cached) {

@@ -305,7 +305,17 @@ enum vmcu_out_type {
     VMCU_EV_OC,
     /* The device reset (a = enum vmcu_reset_cause, c = RCON after the reset, name = why);
      * the firmware starts again at the same virtual time. */
-    VMCU_EV_RESET
+    VMCU_EV_RESET,
+    /* A torn access (timed mode): an ISR wrote a value wider than 16 bits that the code it
+     * interrupted was halfway through reading, or read or wrote one it was halfway through
+     * writing (a = enum vmcu_torn_kind, name = both sites and the values, as text). */
+    VMCU_EV_TORN
+};
+
+enum vmcu_torn_kind {
+    VMCU_TORN_READ = 1,  /* the code read a mix of the old and the ISR's value */
+    VMCU_TORN_WRITE = 2, /* the ISR read the code's half-written value */
+    VMCU_TORN_LOST = 3   /* the ISR wrote it between the halves of the code's write: a mix stays */
 };
 
 /* VMCU_EV_I2C flags. */
@@ -498,6 +508,8 @@ extern vmcu_costs_t vmcu_costs;
 extern const vmcu_costs_t vmcu_costs_default;
 /* The timing points' fast path runs while vmcu_now + cost < vmcu_deadline. */
 extern VMCU_LOCAL vmcu_time_t vmcu_deadline;
+/* Which points take the slow path changed (mode, costs, a wide access halfway). */
+void vmcu_points_update(void);
 /* Select the mode and the costs (NULL: the defaults); seed drives the jitter. -1 (nothing
  * changed) for the timed mode on a zero-time build (vmcu_zero_time_build). */
 int vmcu_timing_set(int timed, const vmcu_costs_t *costs, uint64_t seed);
@@ -547,6 +559,20 @@ void vmcu_timing_attach(void);
 unsigned vmcu_block_cost_of(unsigned c);
 /* A data access's cost, with the stretch of arrival fuzzing. */
 unsigned vmcu_mem_cost(void);
+/* The second half of an access wider than 16 bits: a data access, every one stretched under
+ * arrival fuzzing (the window between the halves is what tears). */
+unsigned vmcu_window_cost(void);
+
+/* ------------------------------------------------------------------ torn accesses (points.c) */
+
+/* At a timing point's slow path and at every boundary: finish an access wider than 16 bits
+ * that is still under way (its second half) and put back a torn value shown to a load. */
+void vmcu_wide_settle(void);
+/* An ISR's data access at p (its site: a return address in the firmware): while a wide
+ * access is halfway, one that touches it is a torn access. */
+void vmcu_wide_watch(const void *p, const void *site, int store);
+/* 1 while a wide access is halfway: every point looks at its address (vmcu_wide_watch). */
+extern int vmcu_wide_halfway;
 /* Zero-time mode, a busy-wait: let the next event happen. */
 void vmcu_spin_step(void);
 

@@ -24,6 +24,7 @@ from __future__ import annotations
 
 import builtins
 import math
+from pathlib import Path
 
 from hil.engine import link
 from hil.engine.bench import Bench, BenchError
@@ -34,7 +35,9 @@ from hil.engine.process import (
     SimCrashed,
     SimError,
     SimLinkError,
+    node_object,
 )
+from hil.engine.torn import TornAccess, symbolize
 from hil.plant import PlantParams
 from hil.sim import link as v1
 from hil.sim.link import Hello, PinChange, PwmChange, Trap, UartTx
@@ -58,6 +61,7 @@ class NodeHandle:
         self._pins: dict[str, str] = {}
         self._pending: list[Outputs] = []  # runs whose records are not turned into events yet
         self.died: SimCrashed | None = None
+        self.object_path: Path = Path(firmware)  # the node's object, to name torn-access sites
 
     def __repr__(self) -> str:
         return f"<NodeHandle {self.name} ({self.firmware})>"
@@ -153,6 +157,11 @@ class NodeHandle:
         """Every reset of this MCU so far (v1.Reset events)."""
         return [e for e in self.events if isinstance(e, v1.Reset)]
 
+    @property
+    def torn(self) -> list:
+        """Every torn access the timed vmcu found on this MCU so far (v1.Torn events)."""
+        return [e for e in self.events if isinstance(e, v1.Torn)]
+
     # ------------------------------------------------------------------ reads
 
     def _read(self, frame: bytes, answer: int):
@@ -240,9 +249,9 @@ class NodeHandle:
             if w.node == i:
                 got.append((w.t_ns, 2, PwmChange(w.t_ns, w.channel, w.flags, w.pdc, w.ptper)))
         for node, kind, payload in out.node_frames:
-            if node == i and kind in (v1.TRAP, v1.HANG, v1.RESET_EVENT):
+            if node == i and kind in (v1.TRAP, v1.HANG, v1.RESET_EVENT, v1.TORN):
                 ev = v1.decode(kind, payload)
-                if isinstance(ev, Trap | v1.Hang | v1.Reset):
+                if isinstance(ev, Trap | v1.Hang | v1.Reset | v1.Torn):
                     got.append((ev.t_ns, 3, ev))
         got.sort(key=lambda x: (x[0], x[1]))
         self._events.extend(g[2] for g in got)
@@ -331,10 +340,13 @@ class BenchSession:
     """A bench started on an engine process."""
 
     def __init__(self, bench: Bench, engine: EngineProcess, nodes: list[NodeHandle],
-                 start: Outputs) -> None:
+                 start: Outputs, on_torn: str = "raise") -> None:
         self.bench = bench
         self.engine = engine
         self.nodes = nodes
+        # A torn access (docs/vmcu.md "Torn accesses"): "raise" TornAccess from the run that
+        # found it, or "record" it in the node's events only.
+        self.on_torn = on_torn
         self.start_outputs = start
         self.last_sync: Sync | None = None
         self.obstacles: list[tuple[float, float, float]] = []  # as placed, (x, y, r) mm
@@ -348,15 +360,21 @@ class BenchSession:
 
     @classmethod
     def start(cls, bench: Bench, *, timeout_s: float = DEFAULT_TIMEOUT_S,
-              observe_plants: bool = False) -> BenchSession:
-        """Spawn an engine, build the bench on it and power it on."""
+              observe_plants: bool = False, on_torn: str = "raise") -> BenchSession:
+        """Spawn an engine, build the bench on it and power it on. A torn access the timed
+        vmcu finds raises TornAccess from the run (on_torn "raise"), or is only recorded in
+        the node's events ("record")."""
+        if on_torn not in ("raise", "record"):
+            raise ValueError(f"on_torn={on_torn!r}: 'raise' or 'record'")
         bench.check()
         eng = EngineProcess.spawn(timeout_s=timeout_s)
         try:
             handles = []
             for i, spec in enumerate(bench.nodes):
                 info = eng.add_node(spec.name, spec.firmware, spec.fcy_hz, spec.timing)
-                handles.append(NodeHandle(None, i, spec.name, spec.firmware, info))
+                h = NodeHandle(None, i, spec.name, spec.firmware, info)
+                h.object_path = node_object(spec.firmware, spec.timing)
+                handles.append(h)
             for i, spec in enumerate(bench.nodes):
                 for pin, level in spec.presets.items():
                     eng.queue(link.preset(i, pin, level))
@@ -373,7 +391,7 @@ class BenchSession:
         except BaseException:
             eng.kill()
             raise
-        s = cls(bench, eng, handles, out)
+        s = cls(bench, eng, handles, out, on_torn)
         for h in handles:
             h.session = s
             h.take(out)
@@ -427,6 +445,7 @@ class BenchSession:
             for m in self.emulators:
                 m.take(out)
         self._died(out, sync)
+        self._torn(out)
         return out
 
     def run_for(self, dt_ns: int, **kw) -> Outputs:
@@ -448,6 +467,19 @@ class BenchSession:
                 self.nodes[node].died = crash
         if sync is None or sync.reason == link.SYNC_DIED:
             self.check_alive()
+
+    def _torn(self, out: Outputs) -> None:
+        if self.on_torn != "raise":
+            return
+        found: dict[int, list[str]] = {}
+        for node, kind, payload in out.node_frames:
+            if kind == v1.TORN:
+                ev = v1.decode(kind, payload)
+                if isinstance(ev, v1.Torn):
+                    h = self.nodes[node]
+                    found.setdefault(node, []).append(symbolize(ev.text, h.object_path))
+        for node, texts in found.items():
+            raise TornAccess(self.nodes[node].name, texts)
 
     # ------------------------------------------------------------------ the robot
 

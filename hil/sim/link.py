@@ -41,6 +41,7 @@ ERROR = 0x8A
 I2C_EVENT = 0x8C
 RESET_EVENT = 0x8E
 STATS = 0x8F
+TORN = 0x90
 STATS_FIELDS = ("cycles", "idle_cycles", "isr_calls", "preemptions", "resets",
                 "sfr_accesses", "events")
 
@@ -279,7 +280,23 @@ class Reset:
     why: str
 
 
-Event = UartTx | PinChange | PwmChange | Trap | Hang | Reset
+# Torn accesses (TORN, docs/vmcu.md "Torn accesses"): what the ISR did to a 32-bit value
+# the interrupted code was halfway through.
+TORN_KINDS = {1: "read", 2: "write", 3: "lost"}
+
+
+@dataclass(frozen=True)
+class Torn:
+    """A torn access the timed vmcu found: kind "read" (the code read a mix of the old value
+    and the ISR's), "write" (the ISR read the code's half-written value) or "lost" (the ISR's
+    write into the code's split write left a mix); text names both sites and the values."""
+
+    t_ns: int
+    kind: str
+    text: str
+
+
+Event = UartTx | PinChange | PwmChange | Trap | Hang | Reset | Torn
 
 
 def i2c(t_ns: int, addr7: int, write: bytes = b"", nread: int = 0) -> bytes:
@@ -339,4 +356,7 @@ def decode(kind: int, p: bytes) -> object:
     if kind == RESET_EVENT:
         t, cause, rcon = struct.unpack_from("<QBH", p)
         return Reset(t, RESET_CAUSES.get(cause, str(cause)), rcon, p[11:].decode())
+    if kind == TORN:
+        t, k = struct.unpack_from("<QB", p)
+        return Torn(t, TORN_KINDS.get(k, str(k)), p[9:].decode(errors="replace"))
     return Unknown(kind, p)

@@ -72,19 +72,21 @@ class SimMcu(NodeHandle):
         n = session.nodes[0]
         super().__init__(session, 0, n.name, n.firmware, n.info)
         self._events, self._pins, self._pending = n._events, n._pins, n._pending
+        self.object_path = n.object_path
         session.nodes[0] = self
 
     @classmethod
-    def start(cls, firmware: str = "dspid", *args: str,
-              timeout_s: float = DEFAULT_TIMEOUT_S) -> SimMcu:
-        """Start `firmware` alone (options: --pin NAME=0|1, --fcy HZ)."""
+    def start(cls, firmware: str = "dspid", *args: str, timeout_s: float = DEFAULT_TIMEOUT_S,
+              on_torn: str = "raise") -> SimMcu:
+        """Start `firmware` alone (options: --pin NAME=0|1, --fcy HZ, --timing timed|zero);
+        on_torn as BenchSession.start's."""
         opts = _options(args)
         exe = executable(firmware)
         if not exe.exists():
             raise SimError(f"{exe} does not exist: {how_to_build()}")
         bench = Bench.single(firmware, presets=opts["presets"], fcy_hz=opts["fcy_hz"],
                              timing=opts["timing"])
-        return cls(BenchSession.start(bench, timeout_s=timeout_s))
+        return cls(BenchSession.start(bench, timeout_s=timeout_s, on_torn=on_torn))
 
     @property
     def proc(self):

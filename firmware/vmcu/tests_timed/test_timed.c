@@ -1,5 +1,6 @@
 /* The timed mode, preemption, DISI, busy-waiting, the watchdog and resets in place, on the
  * dsPIC30F4012 (docs/vmcu.md "Time", "Watchdog and resets"). */
+#include <stdlib.h>
 #include <string.h>
 
 #include "timed.h"
@@ -170,6 +171,62 @@ static void test_a_read_modify_write_an_isr_shares_is_torn_unless_masked(void)
     CHECK_EQ(fw_shared_counter(3000, 1), 0); /* IEC masking around it */
 }
 
+static unsigned torn_events(int kind)
+{
+    size_t n;
+    const vmcu_event_t *ev = vmcu_out_events(&n);
+    unsigned k = 0;
+    for (size_t i = 0; i < n; i++)
+        if (ev[i].type == VMCU_EV_TORN && (kind == 0 || ev[i].a == kind))
+            k++;
+    return k;
+}
+
+static void test_a_32_bit_value_an_isr_writes_is_read_torn_unless_masked(void)
+{
+    static const vmcu_costs_t fuzzed = {.block = 4, .mem = 1, .sfr = 1, .entry = 4,
+                                        .retfie = 3, .jitter = 3};
+    vmcu_run_until(at_ns(20000000));
+    CHECK_EQ(fw_wide_shared(2000, 1, 0), 0); /* zero-time: never torn */
+    CHECK_EQ(torn_events(0), 0);
+    vmcu_reset();
+    timed(&fuzzed);
+    unsigned seen = fw_wide_shared(2000, 1, 0);
+    CHECK(seen > 0);                          /* the main loop read mixed values */
+    CHECK_EQ(torn_events(VMCU_TORN_READ), seen); /* each one reported */
+    size_t n;
+    const vmcu_event_t *ev = vmcu_out_events(&n);
+    for (size_t i = 0; i < n; i++)
+        if (ev[i].type == VMCU_EV_TORN) {
+            /* both sites, as offsets in the object: the main loop's read, the ISR's write */
+            const char *code = strstr(ev[i].name, "code at +0x");
+            const char *isr = strstr(ev[i].name, "ISR at +0x");
+            CHECK(code != NULL && isr != NULL);
+            if (code != NULL && isr != NULL)
+                CHECK(strtoul(code + 9, NULL, 16) != strtoul(isr + 8, NULL, 16));
+            break;
+        }
+    vmcu_reset();
+    timed(&fuzzed);
+    CHECK_EQ(fw_wide_shared(2000, 1, 1), 0); /* T1IE masked around the read */
+    CHECK_EQ(torn_events(0), 0);
+}
+
+static void test_a_32_bit_value_an_isr_reads_is_seen_half_written_unless_masked(void)
+{
+    static const vmcu_costs_t fuzzed = {.block = 4, .mem = 1, .sfr = 1, .entry = 4,
+                                        .retfie = 3, .jitter = 3};
+    vmcu_run_until(at_ns(20000000));
+    timed(&fuzzed);
+    unsigned seen = fw_wide_shared(2000, 0, 0);
+    CHECK(seen > 0); /* the ISR read half-written values */
+    CHECK_EQ(torn_events(VMCU_TORN_WRITE), seen);
+    vmcu_reset();
+    timed(&fuzzed);
+    CHECK_EQ(fw_wide_shared(2000, 0, 1), 0);
+    CHECK_EQ(torn_events(0), 0);
+}
+
 /* ------------------------------------------------------------------ waiting */
 
 static void test_busy_waiting_on_a_flag_advances_time(void)
@@ -319,6 +376,8 @@ int main(void)
     vtest_add("interrupt latency and RETFIE follow the cost table", test_interrupt_latency_and_retfie_follow_the_cost_table);
     vtest_add("DISI holds priorities below 7", test_disi_holds_priorities_below_7);
     vtest_add("a read-modify-write an ISR shares is torn unless masked", test_a_read_modify_write_an_isr_shares_is_torn_unless_masked);
+    vtest_add("a 32-bit value an ISR writes is read torn unless masked", test_a_32_bit_value_an_isr_writes_is_read_torn_unless_masked);
+    vtest_add("a 32-bit value an ISR reads is seen half-written unless masked", test_a_32_bit_value_an_isr_reads_is_seen_half_written_unless_masked);
     vtest_add("busy-waiting on a flag advances time", test_busy_waiting_on_a_flag_advances_time);
     vtest_add("__delay32 waits its cycles, interrupts run meanwhile", test_delay32_waits_its_cycles_and_interrupts_run_meanwhile);
     vtest_add("watchdog resets a main loop that stops clearing it", test_watchdog_resets_a_main_loop_that_stops_clearing_it);

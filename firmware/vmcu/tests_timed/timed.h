@@ -23,6 +23,9 @@ unsigned fw_main_preempted(unsigned iterations);
 void fw_latency(void);
 void fw_disi(uint16_t cycles);
 long fw_shared_counter(unsigned iterations, int protect);
+/* A 32-bit value shared with the T1 ISR (the ISR writes it, or reads it); the mixed values
+ * the reader saw (torn accesses). */
+unsigned fw_wide_shared(unsigned iterations, int isr_writes, int protect);
 void fw_busy_wait(uint16_t period);
 unsigned fw_delay(uint32_t cycles);
 /* Under vmcu_run_firmware(): main() of the watchdog and reset tests. */

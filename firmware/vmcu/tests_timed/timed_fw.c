@@ -16,6 +16,16 @@ static volatile uint8_t done;
 static volatile unsigned t2_spin = 300, t1_count;
 static volatile long shared;
 static volatile int t1_increments;
+/* A 32-bit value whose two halves are always equal when it is whole (k * 0x10001), shared
+ * between the main loop and the T1 ISR: two 16-bit accesses each on the dsPIC30F. */
+static volatile uint32_t wide;
+static volatile int t1_wide; /* 1: the ISR writes `wide`, 2: it reads it */
+static volatile unsigned wide_mixed;
+
+static int mixed(uint32_t v)
+{
+    return (v >> 16) != (v & 0xFFFFu);
+}
 
 ISR(_T1Interrupt)
 {
@@ -24,6 +34,13 @@ ISR(_T1Interrupt)
     t1_count++;
     if (t1_increments)
         shared++;
+    if (t1_wide == 1) {
+        wide = (t1_count & 0x7FFFu) * 0x10001u;
+    } else if (t1_wide == 2) {
+        uint32_t v = wide;
+        if (mixed(v))
+            wide_mixed++;
+    }
     note(N_T1_OUT, 0);
 }
 
@@ -147,6 +164,35 @@ long fw_shared_counter(unsigned iterations, int protect)
     IEC0bits.T1IE = 0;
     t1_increments = 0;
     return shared - (long)t1_count - (long)iterations; /* 0 when nothing was lost */
+}
+
+unsigned fw_wide_shared(unsigned iterations, int isr_writes, int protect)
+{
+    wide = 0;
+    wide_mixed = 0;
+    t1_count = 0;
+    t1_wide = isr_writes ? 1 : 2;
+    IPC0bits.T1IP = 3;
+    PR1 = 97;
+    IEC0bits.T1IE = 1;
+    T1CON = 0x8000;
+    for (unsigned i = 0; i < iterations; i++) {
+        if (protect)
+            IEC0bits.T1IE = 0;
+        if (isr_writes) {
+            uint32_t v = wide; /* the low half, then the high half */
+            if (mixed(v))
+                wide_mixed++;
+        } else {
+            wide = (i & 0x7FFFu) * 0x10001u; /* the low half, then the high half */
+        }
+        if (protect)
+            IEC0bits.T1IE = 1;
+    }
+    T1CON = 0;
+    IEC0bits.T1IE = 0;
+    t1_wide = 0;
+    return wide_mixed; /* mixed values the reader saw */
 }
 
 void fw_busy_wait(uint16_t period)

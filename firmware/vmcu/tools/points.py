@@ -16,8 +16,9 @@ that uses them. This tool replaces each one:
                           XC16 cycle counts) is added to the cycle counter and compared with
                           the deadline; only when an event is due is the vmcu called
                           (vmcu_block_reached)
-  plain load/store        a *data point*: the same with the cost of a data access; accesses
-                          wider than 16 bits go through vmcu_wide_access (two 16-bit halves)
+  plain load/store        a *data point*: the same with the cost of a data access; 4-byte
+                          accesses go to vmcu_wide_read / vmcu_wide_write (two 16-bit halves,
+                          tearable, as on the chip)
   volatile load/store     a register of the SFR file, where the code says which (the address
                           traced back through the instructions that set %rdi): vmcu_sfr_read
                           / vmcu_sfr_write with its word (refresh, commit, pop, strobe); a
@@ -265,15 +266,16 @@ class Rewriter:
         self.n += 1
         return f".Lvmcu_pt{self.n}"
 
-    def point(self, indent: str, cost: int, reached: str) -> list[str]:
-        """Add cost to the cycle counter; call `reached(cost)` when the deadline is met."""
+    def point(self, indent: str, cost: int, reached: str, arg: str = "%edi") -> list[str]:
+        """Add cost to the cycle counter (%rax is free here); when the deadline is met call
+        `reached` with the cost in `arg` (a data point keeps its address in %rdi)."""
         done = self._label()
-        return [f"{indent}movq\tvmcu_now(%rip), %rdi",
-                f"{indent}addq\t${cost}, %rdi",
-                f"{indent}movq\t%rdi, vmcu_now(%rip)",
-                f"{indent}cmpq\tvmcu_deadline(%rip), %rdi",
+        return [f"{indent}movq\tvmcu_now(%rip), %rax",
+                f"{indent}addq\t${cost}, %rax",
+                f"{indent}movq\t%rax, vmcu_now(%rip)",
+                f"{indent}cmpq\tvmcu_deadline(%rip), %rax",
                 f"{indent}jb\t{done}",
-                f"{indent}movl\t${cost}, %edi",
+                f"{indent}movl\t${cost}, {arg}",
                 f"{indent}call\t{reached}@PLT",
                 f"{done}:"]
 
@@ -304,14 +306,16 @@ class Rewriter:
                 # A register, known here: straight to the SFR file, its word as the argument.
                 return [f"{indent}movl\t${where[1] // 2}, %edi",
                         f"{indent}call\tvmcu_sfr_{rw}@PLT"]
+            if timed and size == 4 and self.costs.wide_halves:
+                # Two 16-bit halves on the dsPIC30F: tearable (points.c). 8-byte accesses are
+                # pointers on the host, one word on the chip.
+                return [f"{indent}movl\t${size}, %esi",
+                        f"{indent}call\tvmcu_wide_{rw}@PLT"]
             if prefix == "volatile_" and where is None:
                 return [f"{indent}call\tvmcu_vol_{rw}{size}@PLT"]  # decided by the address
             if not timed:
                 return []
-            if size > 2 and self.costs.wide_halves:
-                return [f"{indent}movl\t${size}, %esi",
-                        f"{indent}call\tvmcu_wide_{rw}@PLT"]
-            return self.point(indent, self.costs.mem, "vmcu_mem_reached")
+            return self.point(indent, self.costs.mem, "vmcu_mem_reached", "%esi")
         raise PointError(f"an instrumentation call this tool does not translate: {sym}")
 
     def rewrite(self, text: str) -> str:
