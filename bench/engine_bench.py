@@ -81,7 +81,7 @@ def main() -> int:
     figures = {
         "closed_loop_1": closed_loop_bench.best(1, args.seconds, r),
         "closed_loop_2": closed_loop_bench.best(2, args.seconds, r),
-        "vmcu_free": max(vmcu_bench.free_running("dspid", 10.0) for _ in range(r)),
+        "vmcu_free": max(vmcu_bench.free_running("dspid", 10.0)[0] for _ in range(r)),
         "fuzz_per_core": max(fuzz_rate(args.fuzz_cases) for _ in range(r)),
     }
     protos = sync_prototypes(2.0)
