@@ -19,9 +19,7 @@ FRAME_NS = int(BYTE_NS)  # 10 bits at the catalogue's baud (a cycle's rounding m
 
 
 def _ping_pong(quantum_ns: int, timing: str = "zero") -> list[tuple[int, int, int, int]]:
-    bench = Bench.load("probe_pair")
-    nodes = tuple(replace(n, timing=timing) for n in bench.nodes)
-    bench = Bench(**{**bench.__dict__, "quantum_ns": quantum_ns, "nodes": nodes})
+    bench = replace(Bench.load("probe_pair").with_timing(timing), quantum_ns=quantum_ns)
     with BenchSession.start(bench) as s:
         s.node("a").uart_send(b"x")  # into a's RX from outside: a echoes it onto the bus
         out = s.run_until(6 * MS)
@@ -105,6 +103,34 @@ def test_a_bench_file_drives_the_rig_like_the_default_bench():
         assert [mc.read_status() for mc in rig.mcs] == [0, 0]
         rig.run_ms(100)
         assert all(len(mc.polls) >= 9 for mc in rig.mcs)
+    finally:
+        rig.close()
+
+
+def test_a_time_model_given_to_a_bench_or_the_sim_target_reaches_every_node():
+    robot = Bench.load("robot")
+    assert {n.timing for n in robot.with_timing("zero").nodes} == {"zero"}
+    assert robot.with_timing("") is robot  # "" keeps each node's own
+    with pytest.raises(BenchError, match="timing 'fast': expected one of timed, zero"):
+        robot.with_timing("fast")
+    for timing in ("zero", "timed"):
+        default_bus = make_target("sim", mcs=2, timing=timing)
+        assert default_bus.timing == timing
+        assert {n.timing for n in default_bus.bench().nodes} == {timing}
+        file_bench = make_target("sim", bench="motor_bus", timing=timing)
+        assert {n.timing for n in file_bench.bench().nodes} == {timing}
+    with pytest.raises(ValueError, match="timing 'fast'"):
+        make_target("sim", timing="fast")
+
+
+def test_a_zero_time_sim_target_closes_the_loop_like_a_timed_one():
+    rig = Rig(make_target("sim", mcs=1, timing="zero"), plant="rino")
+    try:
+        rig.start(assign_ids="1")
+        assert rig.target.session.bench.nodes[0].timing == "zero"
+        rig.set_speed(rig.mcs[0], 300)
+        rig.run_ms(400)
+        assert abs(rig.mcs[0].plant.speed_mm_s - 300) < 20
     finally:
         rig.close()
 

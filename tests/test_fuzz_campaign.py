@@ -51,6 +51,18 @@ def test_same_seed_gives_the_same_cases_and_the_same_result(tmp_path):
     assert a["virtual_s"] > 0
 
 
+def test_a_campaign_runs_the_sim_in_the_time_model_it_is_given(tmp_path):
+    assert campaign.make_target(_cfg(tmp_path)).bench.nodes[0].timing == "zero"
+    timed = _cfg(tmp_path, cases=30, seed=3, timing="timed", minimise=False)
+    assert campaign.make_target(timed).bench.nodes[0].timing == "timed"
+    result = run(timed)
+    # the model's windows are zero-time ones, so timed findings are not asserted either way
+    # (docs/fuzzing.md "Known gaps"); every case ran
+    assert result.cases + len(result.unjudged) == 30
+    with pytest.raises(ValueError, match="timing 'fast'"):
+        campaign.make_target(_cfg(tmp_path, timing="fast"))
+
+
 def test_checksum_skipping_build_is_caught_with_a_minimised_reproducer(tmp_path):
     mutant = sim_exe(MUTANT)
     result = run(_cfg(tmp_path, cases=40, seed=5, faults=["checksum"], firmware=str(mutant),

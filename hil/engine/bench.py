@@ -374,6 +374,15 @@ class Bench:
             plants=tuple(PlantSpec(n, plant, load_ohms) for n in names) if plant else (),
         )
 
+    def with_timing(self, timing: str) -> Bench:
+        """This bench with every node in the time model `timing` ("" leaves each node's)."""
+        if not timing:
+            return self
+        if timing not in TIMINGS:
+            raise BenchError(f"{self._where()}: timing {timing!r}: expected one of "
+                             f"{', '.join(TIMINGS)}")
+        return replace(self, nodes=tuple(replace(n, timing=timing) for n in self.nodes))
+
     # ------------------------------------------------------------------ files
 
     @classmethod

@@ -56,6 +56,7 @@ class Config:
     batch: int = DEFAULT_BATCH
     jobs: int = 1
     firmware: str | None = None  # the sim's firmware (default dspid; a name or a node .so)
+    timing: str = "zero"  # the sim's time model; "timed" judges with zero-time windows
     minimise: bool = True
     reproducers: Path = SAVE_TO  # fixtures/fuzz/reproducers only when asked (--save-to)
     max_reproducers: int = 5
@@ -72,7 +73,7 @@ def make_target(cfg: Config):
 
         return FarmDriver(free_rigs(cfg.farm, cfg.connect)[0]["name"], cfg.node_id,
                           connect=cfg.connect)
-    return make_driver(cfg.target, cfg.node_id, cfg.firmware)
+    return make_driver(cfg.target, cfg.node_id, cfg.firmware, cfg.timing)
 
 
 def select_faults(cfg: Config, capabilities: frozenset[str]) -> tuple[list[Fault], dict[str, str]]:

@@ -20,7 +20,7 @@ from dataclasses import dataclass
 from typing import TYPE_CHECKING, Protocol
 
 from hil import pins
-from hil.engine.bench import Bench
+from hil.engine.bench import TIMINGS, Bench
 from hil.fuzz.case import CurrentSense, HeartbeatGap, HoldRx, Send, StallMain
 from hil.fuzz.line import LineTiming
 from hil.fuzz.model import HEARTBEAT_PERIOD_NS, LINK_JITTER_NS, MS, US
@@ -116,19 +116,22 @@ def firmware_name(name: str) -> str:
 class SimDriver:
     """The dsPID firmware alone on a bench of the engine (hil/targets/sim.py), one engine
     process per session; the driver plays the supervisor's heartbeat itself, so that cases
-    can leave gaps in it. The vmcu runs in the zero-time mode: the model's windows assume
-    code that takes no time (docs/fuzzing.md "Known gaps"); races are `hil arrival`'s."""
+    can leave gaps in it. The vmcu runs in the zero-time mode unless told: the model's windows
+    assume code that takes no time, so the timed mode gives false findings (docs/fuzzing.md
+    "Known gaps"); races are `hil arrival`'s."""
 
     kind = "sim"
-    timing = "zero"
 
     def __init__(self, node_id: int = ord("1"), firmware: str | None = None,
-                 timeout_s: float = 20.0) -> None:
+                 timeout_s: float = 20.0, timing: str = "zero") -> None:
         from hil.targets.sim import SimTarget
 
         self.node_id = node_id
         self.firmware = firmware_name(str(firmware or DEFAULT_FIRMWARE))
         self.timeout_s = timeout_s
+        if timing not in TIMINGS:
+            raise ValueError(f"timing {timing!r}: one of {', '.join(TIMINGS)} (docs/vmcu.md)")
+        self.timing = timing
         self.bench = Bench.single(self.firmware, presets={pins.CS: 1, pins.TXEN: 1},
                                   timing=self.timing)
         self.target = SimTarget(bench=self.bench, timeout_s=timeout_s)
@@ -522,11 +525,13 @@ class SerialDriver(WallDriver):
         self.target.close()
 
 
-def make_driver(target: str, node_id: int = ord("1"), firmware: str | None = None):
-    """The driver of a campaign's target: 'sim', 'pty-sim' (the simulator in real time behind
-    its pty, driven as a board) or a pyserial URL / device path."""
+def make_driver(target: str, node_id: int = ord("1"), firmware: str | None = None,
+                timing: str = "zero"):
+    """The driver of a campaign's target: 'sim' (its vmcu in the time model `timing`),
+    'pty-sim' (the simulator in real time behind its pty, driven as a board) or a pyserial
+    URL / device path."""
     if target == "sim":
-        return SimDriver(node_id, firmware)
+        return SimDriver(node_id, firmware, timing=timing)
     if target == "pty-sim":
         from hil.targets.pty_sim import PtySimTarget
 

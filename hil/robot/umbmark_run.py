@@ -71,10 +71,7 @@ class Campaign:
             raise BenchError(f"bench {self.bench!r} has no [robot]")
         overrides: dict[str, Any] = dict(self.overrides)  # float fields, checked by RobotSpec
         robot = replace(b.robot, params=self.robot, seed=run_seed, **overrides)
-        nodes = b.nodes
-        if self.timing:
-            nodes = tuple(replace(n, timing=self.timing) for n in b.nodes)
-        return replace(b, robot=robot, nodes=nodes)
+        return replace(b, robot=robot).with_timing(self.timing)
 
 
 def square(direction: str, side_mm: int) -> list[Step]:

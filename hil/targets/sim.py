@@ -18,7 +18,7 @@ from pathlib import Path
 
 from hil.emulators.heartbeat import Heartbeat
 from hil.engine import link
-from hil.engine.bench import Bench, BenchError
+from hil.engine.bench import DEFAULT_TIMING, TIMINGS, Bench, BenchError
 from hil.engine.conditions import Condition, TxnDone
 from hil.engine.link import Outputs
 from hil.engine.process import SimCrashed, SimError, build_dir
@@ -49,12 +49,17 @@ class SimTarget(Target):
 
     def __init__(self, mcs: int = 2, *, bench: Bench | str | Path | None = None,
                  firmware: str = DEFAULT_FIRMWARE, seed: int = 1, timeout_s: float = 30.0,
-                 program: str | None = None) -> None:
+                 program: str | None = None, timing: str = "") -> None:
         super().__init__()
         if program is not None:  # the former executable name: dspid_sim -> dspid
             firmware = program.removesuffix("_sim")
         if bench is not None and not isinstance(bench, Bench):
             bench = Bench.load(bench)
+        if timing not in ("", *TIMINGS):
+            raise ValueError(f"timing {timing!r}: one of {', '.join(TIMINGS)} (docs/vmcu.md)")
+        self._timing = timing  # every node's; "" keeps the bench's (default bench: HIL_TIMING's)
+        if bench is not None:
+            bench = bench.with_timing(timing)
         self.bench_file = bench
         if bench is not None:
             host = [b for b in bench.buses if bench.host and b.name == bench.host.bus]
@@ -85,6 +90,12 @@ class SimTarget(Target):
             caps.discard(PLANT)
             caps.add(ANALOG)
         return frozenset(caps)
+
+    @property
+    def timing(self) -> str:
+        """The vmcu's time model of the first node ("timed" or "zero")."""
+        bench = self.bench_file or self._bench
+        return bench.nodes[0].timing if bench is not None else self._timing or DEFAULT_TIMING
 
     @property
     def description(self) -> str:
@@ -124,7 +135,7 @@ class SimTarget(Target):
             return self.bench_file
         b = Bench.motor_controllers(self.mc_count, firmware=self.firmware, plant=self._plant,
                                     jitter_ns=self._hb.jitter_ns, seed=self._hb.seed)
-        return b
+        return b.with_timing(self._timing)
 
     def _open_target(self) -> None:
         if self._bench is None:
