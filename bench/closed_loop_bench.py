@@ -30,10 +30,11 @@ from hil.targets.rig import Rig  # noqa: E402
 TARGETS = {1: 200.0, 2: 100.0}
 
 
-def measure(mcs: int, seconds: float, *, poll: bool = True, profile: bool = False):
-    """Real-time factor of `seconds` of closed-loop running with `mcs` controllers; the
-    profile text when asked."""
-    rig = Rig(make_target("sim", mcs=mcs), plant="rino")
+def measure(mcs: int, seconds: float, *, poll: bool = True, profile: bool = False,
+            timing: str = ""):
+    """Real-time factor of `seconds` of closed-loop running with `mcs` controllers (in the
+    time model `timing`; "": HIL_TIMING's); the profile text when asked."""
+    rig = Rig(make_target("sim", mcs=mcs, timing=timing), plant="rino")
     try:
         rig.start(assign_ids="12"[:mcs], poll=poll)
         for mc in rig.mcs:

@@ -25,13 +25,16 @@ sys.path.insert(0, str(ROOT))
 from hil.fuzz.campaign import Config, run  # noqa: E402
 
 
-def campaign_rate(cases: int, jobs: int) -> dict:
-    """Cases/s of a full-fault campaign (model + sim + oracle), seed 1."""
+def campaign_rate(cases: int, jobs: int, timing: str = "zero") -> dict:
+    """Cases/s of a full-fault campaign (model + sim + oracle), seed 1, the sim in the time
+    model `timing` (the campaign's default is zero-time)."""
     with tempfile.TemporaryDirectory() as d:
         t0 = time.monotonic()
-        r = run(Config(cases=cases, seed=1, jobs=jobs, minimise=False, reproducers=Path(d)))
+        r = run(Config(cases=cases, seed=1, jobs=jobs, minimise=False, reproducers=Path(d),
+                       timing=timing))
         wall = time.monotonic() - t0
-    return {"jobs": jobs, "cases": r.cases, "failed": r.failed, "wall_s": round(wall, 2),
+    return {"jobs": jobs, "timing": timing, "cases": r.cases, "failed": r.failed,
+            "findings": len(r.findings), "unjudged": len(r.unjudged), "wall_s": round(wall, 2),
             "cases_per_s": round(r.cases / wall),
             "cases_per_s_per_core": round(r.cases / wall / jobs),
             "virtual_s": round(r.virtual_s, 1)}

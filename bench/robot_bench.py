@@ -24,6 +24,7 @@ from pathlib import Path
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 
 from hil.engine import link  # noqa: E402
+from hil.engine.bench import Bench  # noqa: E402
 from hil.robot.driver import RobotDriver  # noqa: E402
 from hil.robot.umbmark_run import Campaign, umbmark  # noqa: E402
 
@@ -31,9 +32,10 @@ TARGET_RTF = 50.0
 TARGET_UMBMARK_S = 60.0
 
 
-def robot_rtf(seconds: float, bench: str = "robot") -> tuple[float, dict]:
-    """Virtual seconds per wall second of a robot bench driving straight; engine stats."""
-    with RobotDriver.start(bench) as r:
+def robot_rtf(seconds: float, bench: str = "robot", timing: str = "") -> tuple[float, dict]:
+    """Virtual seconds per wall second of a robot bench driving straight, every node in the
+    time model `timing` ("": the bench's); engine stats."""
+    with RobotDriver.start(Bench.load(bench).with_timing(timing)) as r:
         r.wait_ready()
         r.send("set_telemetry", mode=1)
         r.send("run_free", speed=300)
