@@ -4,6 +4,7 @@ as processes), the batch summary, the same board measured the same."""
 
 import json
 import os
+import re
 import signal
 import threading
 import time
@@ -201,7 +202,10 @@ def test_slots_in_processes_share_the_lock_report_to_the_station_and_all_land_in
     assert good.passed and good2.passed and good.record.dut_id == "SN-D001"
     assert (old.outcome, old.failed_phase) == ("FAIL", "Firmware version")
     assert low.failed_phase == "Current-sense gain under load"
-    assert "current_gain = 0.79" in low.message
+    # The fault makes the gain 20 % low (hil/bringup/faults.py): the measured figure is 0.8
+    # within the sampling of a rippling current (20 reads 8 ms apart).
+    gain = re.search(r"current_gain = ([0-9.]+)", low.message)
+    assert gain and abs(float(gain.group(1)) - 0.8) < 0.03, low.message
     views = station.status.snapshot()
     assert [v.state for v in views] == ["pass", "fail", "fail", "pass"]
     assert views[2].phase == "Current-sense gain under load"

@@ -45,6 +45,12 @@ POLL_MS = 10
 SPEED_LOOP_MS = 1
 ANGLE_PID_MS = 10
 DISTANCE_PID_MS = 50
+# A `W` leaves when the main loop's step that computed it ends and the bus is free, so its
+# time after the tick varies with the step's path: the float library work of a navigation
+# step (sqrtf, atan2f, sinf/cosf: about 7 000 cycles, 0.24 ms, docs/vmcu.md "Charged library
+# time") and a byte in flight. Three byte times (0.52 ms) bound that; a PID run at another
+# period, or from the main loop unsynchronised to the ticks, is far outside.
+SETPOINT_TOL_NS = 3 * BYTE_NS
 LED1_ON_MS, LED1_OFF_MS = 200, 800
 
 
@@ -286,7 +292,7 @@ def test_dsodo_runs_the_angle_pid_every_10_ms(robot, bus):
     """A pivot to 90 degrees from a standstill (mode A, VelDes 0): the heading error shrinks
     as the robot turns, and each run of the angle PID sends new wheel setpoints (V_R = dV,
     V_L = -dV). They change in every poll cycle for a run of at least 20 cycles, their `W`
-    packets 10 ms apart (tolerance one byte time, as for the poll), and never twice in one
+    packets 10 ms apart (tolerance SETPOINT_TOL_NS), and never twice in one
     cycle. An angle PID every 20 ms changes them in every other cycle at most."""
     since = robot.now_ns
     robot.send("set_heading", heading=90)
@@ -306,7 +312,7 @@ def test_dsodo_runs_the_angle_pid_every_10_ms(robot, bus):
     assert len(best) >= 20, (f"the angle PID's output changed in at most {len(best)} "
                              f"consecutive poll cycles; the first changes at polls "
                              f"{[round(poll_periods(since, c.poll_ns)) for c in turning[:20]]}")
-    assert_periodic([c.w_ns[0] for c in best], ANGLE_PID_MS * TICK_NS, BYTE_NS,
+    assert_periodic([c.w_ns[0] for c in best], ANGLE_PID_MS * TICK_NS, SETPOINT_TOL_NS,
                     "`W` setpoints of the angle PID")
 
 
@@ -317,7 +323,7 @@ def test_dsodo_runs_the_angle_pid_every_10_ms(robot, bus):
 def test_dsodo_runs_the_distance_pid_every_50_ms_in_modes_b_and_c(robot, bus, command, fields):
     """Towards a target 800 mm ahead the distance PID sets VelDes (the mean of the two wheel
     setpoints): it changes only every fifth poll cycle (a whole multiple of 50 ms between two
-    changes, tolerance one byte time), and in the approach, where VelDes follows the
+    changes, tolerance SETPOINT_TOL_NS), and in the approach, where VelDes follows the
     shrinking distance, at every run: at least 20 changes exactly 50 ms apart. The seed: "the
     Distance PID controls the robot's mean speed toward the target every 50 ms"."""
     since = robot.now_ns
@@ -328,11 +334,12 @@ def test_dsodo_runs_the_distance_pid_every_50_ms_in_modes_b_and_c(robot, bus, co
     assert len(moved) >= 21, f"VelDes changed {len(moved)} times"
     period = DISTANCE_PID_MS * TICK_NS
     gaps = [b.w_ns[0] - a.w_ns[0] for a, b in zip(moved, moved[1:], strict=False)]
-    off = [g for g in gaps if abs(g - round(g / period) * period) > BYTE_NS or g < period / 2]
+    off = [g for g in gaps
+           if abs(g - round(g / period) * period) > SETPOINT_TOL_NS or g < period / 2]
     assert not off, (f"VelDes changed {len(off)} times (of {len(gaps)}) a time after the "
                      f"previous change that is not a multiple of {DISTANCE_PID_MS} ms (ms): "
                      f"{[round(g / MS, 3) for g in off[:12]]}")
-    one_period = sum(1 for g in gaps if abs(g - period) <= BYTE_NS)
+    one_period = sum(1 for g in gaps if abs(g - period) <= SETPOINT_TOL_NS)
     assert one_period >= 20, (f"only {one_period} changes of VelDes one distance period "
                               f"apart; gaps (ms): {[round(g / MS, 3) for g in gaps]}")
 

@@ -18,6 +18,8 @@
 #include "vmcu.h"
 
 extern void _DefaultInterrupt(void) __attribute__((weak));
+extern void _MathError(void) __attribute__((weak));
+extern void _AltMathError(void) __attribute__((weak));
 
 #define HOLDS 8
 #define STORM_LIMIT 10000u
@@ -332,4 +334,64 @@ int vmcu_irq_dispatch(void)
         n++;
     }
     return n;
+}
+
+/* ------------------------------------------------------------------ traps */
+
+#define INTCON1_MATHERR 0x0010u
+#define INTCON2_ALTIVT 0x8000u
+
+/* The arithmetic (math) error trap (docs/vmcu.md "Traps"): the firmware's code divided by
+ * zero (the point compiler's check in front of every host divide calls this instead of the
+ * divide). INTCON1.MATHERR is set and the trap's handler runs at level 11, above every
+ * interrupt: _MathError (_AltMathError with INTCON2.ALTIVT), else _DefaultInterrupt, else
+ * XC16's default handler, a RESET. A handler that returns without clearing MATHERR would be
+ * entered again at once, forever: that is a hang. */
+__attribute__((used)) void vmcu_math_error(void)
+{
+    vmcu_sfr_boundary();
+    if (intcon1_addr != 0)
+        vmcu_reg_set(intcon1_addr, (uint16_t)(vmcu_reg_get(intcon1_addr) | INTCON1_MATHERR));
+    const vmcu_reg_info_t *intcon2 = vmcu_reg_find("INTCON2");
+    int alt = intcon2 != NULL && (vmcu_reg_get(intcon2->addr) & INTCON2_ALTIVT);
+    void (*handler)(void) = alt ? _AltMathError : _MathError;
+    if (handler == NULL)
+        handler = _DefaultInterrupt;
+    if (handler == NULL) {
+        vmcu_event_t ev = {.type = VMCU_EV_TRAP, .a = VMCU_TRAP_VECTOR, .t = vmcu_now,
+                           .name = "MathError"};
+        if (!vmcu_can_reset()) {
+            vmcu_fatal(VMCU_EXIT_TRAP, &ev);
+            return;
+        }
+        vmcu_out(&ev);
+        fprintf(stderr, "vmcu: math error trap (a division by zero) without a handler: "
+                        "_DefaultInterrupt resets the device\n");
+        vmcu_device_reset(VMCU_RESET_SWR, "math error trap: _DefaultInterrupt");
+    }
+    if (vmcu_timed)
+        vmcu_advance_to(vmcu_now + vmcu_costs.entry);
+    /* Level 11: the CPU priority is above 7, which CORCON.IPL3 says; SR.IPL reads 7. */
+    uint16_t sr = vmcu_reg_get(sr_addr);
+    uint16_t corcon = corcon_addr ? vmcu_reg_get(corcon_addr) : 0;
+    vmcu_reg_set(sr_addr, (uint16_t)(sr | 0x00E0u));
+    if (corcon_addr)
+        vmcu_reg_set(corcon_addr, (uint16_t)(corcon | 0x0008u));
+    vmcu_stats.isr_calls++;
+    handler();
+    vmcu_sfr_boundary();
+    if (vmcu_timed)
+        vmcu_advance_to(vmcu_now + vmcu_costs.retfie);
+    vmcu_reg_set(sr_addr, (uint16_t)((vmcu_reg_get(sr_addr) & 0xFF00u) | (sr & 0x00FFu)));
+    if (corcon_addr)
+        vmcu_reg_set(corcon_addr,
+                     (uint16_t)((vmcu_reg_get(corcon_addr) & ~0x0008u) | (corcon & 0x0008u)));
+    if (intcon1_addr != 0 && (vmcu_reg_get(intcon1_addr) & INTCON1_MATHERR)) {
+        vmcu_event_t ev = {.type = VMCU_EV_HANG, .t = vmcu_now,
+                           .name = "MathError: the trap handler returned without clearing "
+                                   "INTCON1.MATHERR (it is entered again, forever)",
+                           .count = 1};
+        vmcu_fatal(VMCU_EXIT_HANG, &ev);
+    }
+    vmcu_timing_dirty();
 }

@@ -47,4 +47,7 @@ static inline unsigned vmcu_irq_any(void)
     return any;
 }
 
+/* The math error trap: a division by zero (points.c's vmcu_math_error_trap calls it). */
+void vmcu_math_error(void);
+
 #endif /* VMCU_IRQ_H */

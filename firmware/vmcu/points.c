@@ -21,6 +21,7 @@
 
 #include "vmcu.h"
 #include "vmcu_sfr.h"
+#include "irq.h"
 
 /* The word of the SFR file at p, or -1 (p is firmware data). */
 static inline int sfr_word(const void *p)
@@ -36,6 +37,17 @@ void vmcu_block_reached(unsigned cost)
     if (!vmcu_points_on)
         return;
     vmcu_point(vmcu_block_cost_of(cost));
+}
+
+/* A fixed cost outside any block (an ISR's context restore before its return, costs.toml
+ * [isr]): charged as it is, whatever the run-time block cost. */
+void vmcu_cost_reached(unsigned cost);
+void vmcu_cost_reached(unsigned cost)
+{
+    vmcu_now -= cost;
+    if (!vmcu_points_on)
+        return;
+    vmcu_point(cost);
 }
 
 /* A data access at p from the firmware's code at site: its point (and, while a wide access is
@@ -281,3 +293,52 @@ void vmcu_wide_settle(void)
     if (__builtin_expect(wr.pending, 0))
         finish_write();
 }
+
+/* ------------------------------------------------------------------ the divide check */
+
+/* The point compiler puts a check of the divisor in front of every host divide of the
+ * firmware; a zero divisor calls this instead of the divide (which the host would end with
+ * SIGFPE): the math error trap (irq.c). It is called from the middle of the firmware's
+ * computation, so it keeps every register the caller may hold a value in (the general
+ * registers, the SSE registers and the flags) and aligns the stack itself; the caller has
+ * stepped over its red zone. When the handler returns, the caller skips the divide: its
+ * result registers keep what they held, as the chip's are undefined after the trap. */
+void vmcu_math_error_trap(void);
+__asm__(".text\n"
+        ".globl vmcu_math_error_trap\n"
+        ".hidden vmcu_math_error_trap\n"
+        ".type vmcu_math_error_trap, @function\n"
+        "vmcu_math_error_trap:\n"
+        "\t.cfi_startproc\n"
+        "\tpushfq\n"
+        "\tpushq %rax\n\tpushq %rcx\n\tpushq %rdx\n\tpushq %rsi\n\tpushq %rdi\n"
+        "\tpushq %r8\n\tpushq %r9\n\tpushq %r10\n\tpushq %r11\n"
+        "\tpushq %rbp\n"
+        "\t.cfi_adjust_cfa_offset 88\n"
+        "\tmovq %rsp, %rbp\n"
+        "\t.cfi_def_cfa_register %rbp\n"
+        "\tandq $-16, %rsp\n"
+        "\tsubq $256, %rsp\n"
+        "\tmovdqu %xmm0, 0(%rsp)\n\tmovdqu %xmm1, 16(%rsp)\n\tmovdqu %xmm2, 32(%rsp)\n"
+        "\tmovdqu %xmm3, 48(%rsp)\n\tmovdqu %xmm4, 64(%rsp)\n\tmovdqu %xmm5, 80(%rsp)\n"
+        "\tmovdqu %xmm6, 96(%rsp)\n\tmovdqu %xmm7, 112(%rsp)\n\tmovdqu %xmm8, 128(%rsp)\n"
+        "\tmovdqu %xmm9, 144(%rsp)\n\tmovdqu %xmm10, 160(%rsp)\n\tmovdqu %xmm11, 176(%rsp)\n"
+        "\tmovdqu %xmm12, 192(%rsp)\n\tmovdqu %xmm13, 208(%rsp)\n\tmovdqu %xmm14, 224(%rsp)\n"
+        "\tmovdqu %xmm15, 240(%rsp)\n"
+        "\tcall vmcu_math_error\n"
+        "\tmovdqu 0(%rsp), %xmm0\n\tmovdqu 16(%rsp), %xmm1\n\tmovdqu 32(%rsp), %xmm2\n"
+        "\tmovdqu 48(%rsp), %xmm3\n\tmovdqu 64(%rsp), %xmm4\n\tmovdqu 80(%rsp), %xmm5\n"
+        "\tmovdqu 96(%rsp), %xmm6\n\tmovdqu 112(%rsp), %xmm7\n\tmovdqu 128(%rsp), %xmm8\n"
+        "\tmovdqu 144(%rsp), %xmm9\n\tmovdqu 160(%rsp), %xmm10\n\tmovdqu 176(%rsp), %xmm11\n"
+        "\tmovdqu 192(%rsp), %xmm12\n\tmovdqu 208(%rsp), %xmm13\n\tmovdqu 224(%rsp), %xmm14\n"
+        "\tmovdqu 240(%rsp), %xmm15\n"
+        "\tmovq %rbp, %rsp\n"
+        "\t.cfi_def_cfa_register %rsp\n"
+        "\tpopq %rbp\n"
+        "\tpopq %r11\n\tpopq %r10\n\tpopq %r9\n\tpopq %r8\n"
+        "\tpopq %rdi\n\tpopq %rsi\n\tpopq %rdx\n\tpopq %rcx\n\tpopq %rax\n"
+        "\tpopfq\n"
+        "\t.cfi_adjust_cfa_offset -88\n"
+        "\tret\n"
+        "\t.cfi_endproc\n"
+        ".size vmcu_math_error_trap, .-vmcu_math_error_trap\n");

@@ -46,8 +46,11 @@ VMCU_NODE_LDFLAGS := -shared -Wl,--version-script=$(CURDIR)/vmcu/node.map
 # its checks as calls, drops repeated checks of one address — the register accesses need
 # every one; the vmcu, the engine and the tests around the firmware run under ASan+UBSan, and
 # the firmware's own modules under ASan in their unit tests and the fuzz harnesses.
+# Without auto-vectorization: one host instruction is then one operation of the firmware, as
+# the point compiler's library charges count them (a packed pair of float products would be
+# charged as one).
 VMCU_ACCESS_FLAGS := -fsanitize=thread --param=tsan-instrument-func-entry-exit=0 \
-                     --param=tsan-distinguish-volatile=1
+                     --param=tsan-distinguish-volatile=1 -fno-tree-vectorize
 ifeq ($(SAN),1)
 VMCU_FW_SANFLAGS := -fsanitize=undefined -fno-sanitize-recover=all -fno-omit-frame-pointer
 endif
@@ -63,6 +66,7 @@ READELF ?= readelf
 # The built-in block and data costs, for the run-time side (timing.c's default cost table).
 $(BUILD)/obj/vmcu/timing.o: CFLAGS += $(shell python3 $(VMCU_POINTS) --c-defines --costs $(VMCU_COSTS))
 $(BUILD)/obj/vmcu/timing.o: $(VMCU_COSTS) $(VMCU_POINTS)
+$(BUILD)/obj/vmcu/tests_timed/test_timed.o: CFLAGS += $(shell python3 $(VMCU_POINTS) --c-defines --costs $(VMCU_COSTS))
 
 # $(call vmcu_points_compile,MODE,EXTRA): compile $< to assembly with the instrumentation,
 # write the points (MODE timed: block and data points; zero: register accesses only) and
@@ -76,14 +80,14 @@ define vmcu_points_compile
 	@rm -f $@.s $@.p.s
 endef
 
-$(BUILD)/nodeobj/%.o: %.c $(VMCU_POINTS) $(VMCU_COSTS)
+$(BUILD)/nodeobj/%.o: %.c $(VMCU_POINTS) $(VMCU_COSTS) vmcu/rules.mk
 	$(call vmcu_points_compile,timed,$(VMCU_POINT_FLAGS))
 
 # The zero-time build of a node (docs/vmcu.md "Time"): the same firmware compiled without
 # block and data points, only its register accesses reaching the vmcu, into $(BUILD)/zeroobj,
 # linked as $(BUILD)/nodes/zero/NAME.so with vmcu/zero_build.c (which makes it refuse the
 # timed mode). The engine loads it for a zero-time node (hil/engine/process.py).
-$(BUILD)/zeroobj/%.o: %.c $(VMCU_POINTS) $(VMCU_COSTS)
+$(BUILD)/zeroobj/%.o: %.c $(VMCU_POINTS) $(VMCU_COSTS) vmcu/rules.mk
 	$(call vmcu_points_compile,zero,$(VMCU_ACCESS_FLAGS))
 
 # $(eval $(call vmcu_zero_node,NAME,NODE_FW_OBJS,BOARD_OBJS)): nodes/zero/NAME.so from the

@@ -1403,6 +1403,15 @@ void _U2RXInterrupt(void);
 void _U2TXInterrupt(void);
 void _LVDInterrupt(void);
 void _DefaultInterrupt(void);
+/* Trap handlers (docs/vmcu.md "Traps"; the vmcu raises the math error trap). */
+void _OscillatorFail(void);
+void _AltOscillatorFail(void);
+void _AddressError(void);
+void _AltAddressError(void);
+void _StackError(void);
+void _AltStackError(void);
+void _MathError(void);
+void _AltMathError(void);
 
 #define VMCU_DEVICE_NAME "dsPIC30F3013"
 

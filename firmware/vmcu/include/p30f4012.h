@@ -1845,6 +1845,15 @@ void _PWMInterrupt(void);
 void _QEIInterrupt(void);
 void _FLTAInterrupt(void);
 void _DefaultInterrupt(void);
+/* Trap handlers (docs/vmcu.md "Traps"; the vmcu raises the math error trap). */
+void _OscillatorFail(void);
+void _AltOscillatorFail(void);
+void _AddressError(void);
+void _AltAddressError(void);
+void _StackError(void);
+void _AltStackError(void);
+void _MathError(void);
+void _AltMathError(void);
 
 #define VMCU_DEVICE_NAME "dsPIC30F4012"
 

@@ -68,6 +68,42 @@ static void test_higher_ipc_priority_runs_first_then_natural_order(void)
     CHECK_EQ(isr_order[2], V_U1RX); /* priority 3, natural order 9 */
 }
 
+/* A division by zero is the math error trap: INTCON1.MATHERR, the handler at once at a
+ * level above every interrupt (SR.IPL 7 and CORCON.IPL3 while it runs), and the code goes on
+ * after the divide, which the host would have ended with SIGFPE. */
+static volatile int divisor;
+static volatile uint16_t trap_sr, trap_corcon, trap_intcon1;
+
+static void math_error_body(void)
+{
+    trap_sr = SR;
+    trap_corcon = CORCON;
+    trap_intcon1 = INTCON1;
+    INTCON1bits.MATHERR = 0;
+}
+
+static void test_a_division_by_zero_is_the_math_error_trap(void)
+{
+    isr_body[V_MATH] = math_error_body;
+    volatile int dividend = 1000;
+    divisor = 0;
+    volatile int q = 7;
+    q = dividend / divisor;
+    (void)q;
+    CHECK_EQ(isr_count, 1);
+    CHECK_EQ(isr_order[0], V_MATH);
+    CHECK(trap_intcon1 & 0x0010u);   /* MATHERR */
+    CHECK_EQ((trap_sr >> 5) & 7u, 7); /* level 11: IPL 7 ... */
+    CHECK(trap_corcon & 0x0008u);    /* ... and IPL3 */
+    CHECK_EQ(INTCON1bits.MATHERR, 0);
+    CHECK_EQ(SRbits.IPL, 0);        /* RETFIE restored the CPU priority */
+    CHECK_EQ(CORCONbits.IPL3, 0);
+    divisor = 8;
+    CHECK_EQ(dividend / divisor, 125); /* the check lets a divide with a divisor through */
+    CHECK_EQ(isr_count, 1);
+    isr_body[V_MATH] = NULL;
+}
+
 static void test_cpu_ipl_masks_interrupts_at_or_below_it(void)
 {
     IPC0bits.INT0IP = 4;
@@ -230,6 +266,8 @@ static void test_same_inputs_give_the_same_outputs_at_the_same_times(void)
 
 void test_irq_pins_register(void)
 {
+    vtest_add("a_division_by_zero_is_the_math_error_trap",
+              test_a_division_by_zero_is_the_math_error_trap);
     vtest_add("int0_rising_and_int1_falling_edges_per_intxep",
               test_int0_rising_and_int1_falling_edges_per_intxep);
     vtest_add("cn_sets_cnif_on_any_change_of_an_enabled_digital_pin",

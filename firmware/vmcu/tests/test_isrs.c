@@ -37,3 +37,5 @@ TEST_ISR(_ADCInterrupt, V_ADC, IFS0bits.ADIF)
 TEST_ISR(_CNInterrupt, V_CN, IFS0bits.CNIF)
 TEST_ISR(_QEIInterrupt, V_QEI, IFS2bits.QEIIF)
 TEST_ISR(_PWMInterrupt, V_PWM, IFS2bits.PWMIF)
+/* The math error trap's handler: acknowledges the trap (INTCON1.MATHERR). */
+TEST_ISR(_MathError, V_MATH, INTCON1bits.MATHERR)

@@ -52,7 +52,7 @@ size_t count_events(int type);
 
 /* ISR bodies the 30F4012 tests install (NULL: the ISR just clears its flag). */
 enum { V_INT0, V_INT1, V_INT2, V_T1, V_T2, V_T3, V_IC2, V_U1RX, V_U1TX, V_ADC, V_CN, V_QEI,
-       V_PWM, V_COUNT };
+       V_PWM, V_MATH, V_COUNT };
 extern void (*isr_body[V_COUNT])(void);
 /* Order in which ISRs ran since the reset (vector ids), for priority tests. */
 extern int isr_order[64];

@@ -124,11 +124,14 @@ static void test_interrupt_latency_and_retfie_follow_the_cost_table(void)
     fw_latency();
     const __typeof__(notes[0]) *in = nth(N_INT0_IN, 0), *main_again = nth(N_MAIN, 0);
     CHECK(in != NULL && main_again != NULL);
-    /* the flag at the edge; the access in progress (1 cycle) completes, then 4 of latency */
-    CHECK(in->t >= edge + 4 && in->t <= edge + 5);
-    /* the ISR's register access (the flag's clear), RETFIE, then the main loop */
-    CHECK(main_again->t >= in->t + 1 + 3);
-    CHECK(main_again->t <= in->t + 1 + 3 + 2);
+    /* the flag at the edge; the access in progress (1 cycle) completes, then 4 of latency,
+     * then XC16's context save of an ISR that calls a function (costs.toml [isr]) */
+    const unsigned save = VMCU_BUILT_ISR_SAVE_CALLS, restore = VMCU_BUILT_ISR_RESTORE_CALLS;
+    CHECK(in->t >= edge + 4 + save && in->t <= edge + 5 + save);
+    /* the ISR's register access (the flag's clear), its context restore, RETFIE, then the
+     * main loop */
+    CHECK(main_again->t >= in->t + 1 + restore + 3);
+    CHECK(main_again->t <= in->t + 1 + restore + 3 + 2);
 }
 
 static void test_disi_holds_priorities_below_7(void)
@@ -348,6 +351,16 @@ static void test_an_interrupt_without_isr_resets_through_the_default_handler(voi
     check_fresh_start(VMCU_RESET_SWR, 0x0040);
 }
 
+static void test_a_division_by_zero_without_a_handler_resets_through_the_default_handler(void)
+{
+    timed(NULL);
+    run_main(fw_reset_main, 4);
+    const vmcu_event_t *trap = nth_event(VMCU_EV_TRAP, 0);
+    CHECK(trap != NULL);
+    CHECK(trap != NULL && trap->a == VMCU_TRAP_VECTOR && strcmp(trap->name, "MathError") == 0);
+    check_fresh_start(VMCU_RESET_SWR, 0x0040);
+}
+
 static void test_inputs_queued_before_a_reset_still_arrive(void)
 {
     timed(NULL);
@@ -386,6 +399,8 @@ int main(void)
     vtest_add("RESET instruction restarts with fresh data and SWR", test_reset_instruction_restarts_with_fresh_data_and_swr);
     vtest_add("resets from outside set their RCON bits", test_resets_from_outside_set_their_rcon_bits);
     vtest_add("an interrupt without ISR resets through the default handler", test_an_interrupt_without_isr_resets_through_the_default_handler);
+    vtest_add("a division by zero without a handler resets through the default handler",
+              test_a_division_by_zero_without_a_handler_resets_through_the_default_handler);
     vtest_add("inputs queued before a reset still arrive", test_inputs_queued_before_a_reset_still_arrive);
     return vtest_run("test_vmcu_timed", clear_notes);
 }

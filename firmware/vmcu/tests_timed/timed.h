@@ -32,7 +32,7 @@ unsigned fw_delay(uint32_t cycles);
 int fw_wdt_main(void);
 int fw_reset_main(void);
 /* What fw_reset_main does on its first start: 1 RESET instruction, 2 wait for a reset from
- * outside, 3 enable an interrupt that has no ISR; fw_wdt_main: 1 spin without CLRWDT, 2 spin
+ * outside, 3 enable an interrupt that has no ISR, 4 divide by zero (no _MathError); fw_wdt_main: 1 spin without CLRWDT, 2 spin
  * with CLRWDT, 3 sleep in Idle() with nothing to wake it. */
 extern int fw_how;         /* in the driver's memory, which no reset touches */
 extern unsigned fw_starts; /* how often main() started */

@@ -173,7 +173,7 @@ unsigned fw_wide_shared(unsigned iterations, int isr_writes, int protect)
     t1_count = 0;
     t1_wide = isr_writes ? 1 : 2;
     IPC0bits.T1IP = 3;
-    PR1 = 97;
+    PR1 = 197; /* the ISR with its context takes about 70 cycles: the main loop gets the rest */
     IEC0bits.T1IE = 1;
     T1CON = 0x8000;
     for (unsigned i = 0; i < iterations; i++) {
@@ -265,6 +265,10 @@ int fw_reset_main(void)
     if (fw_how == 3) {
         IEC0bits.IC1IE = 1;
         IFS0bits.IC1IF = 1;
+    }
+    if (fw_how == 4) {
+        volatile int zero = 0;
+        note(N_VALUES, 100 / zero); /* never noted: the trap resets the device first */
     }
     while (NOW < HORIZON)
         Idle();

@@ -228,6 +228,10 @@ def gen_header(dev: Device) -> str:
     for irq in dev.irqs:
         out.append(f"void _{irq.name}Interrupt(void);")
     out.append("void _DefaultInterrupt(void);")
+    out.append("/* Trap handlers (docs/vmcu.md \"Traps\"; the vmcu raises the math error trap). */")
+    for trap in ("OscillatorFail", "AddressError", "StackError", "MathError"):
+        out.append(f"void _{trap}(void);")
+        out.append(f"void _Alt{trap}(void);")
     out.append("")
     out.append(f'#define VMCU_DEVICE_NAME "{dev.name}"')
     out.append("")

@@ -11,11 +11,10 @@ apart). Every such call is a
 place where every caller-saved register and the flags are dead, so it can be replaced by code
 that uses them. This tool replaces each one:
 
-  trace-pc                a *block point*: the block's cost (COSTS.toml: a cost per host
-                          instruction of the block, by class, and library operations by their
-                          XC16 cycle counts) is added to the cycle counter and compared with
-                          the deadline; only when an event is due is the vmcu called
-                          (vmcu_block_reached)
+  trace-pc                a *block point*: the block's cost (COSTS.toml: the block, and the
+                          library work the block stands for on the chip, see Library below)
+                          is added to the cycle counter and compared with the deadline; only
+                          when an event is due is the vmcu called (vmcu_block_reached)
   plain load/store        a *data point*: the same with the cost of a data access; 4-byte
                           accesses go to vmcu_wide_read / vmcu_wide_write (two 16-bit halves,
                           tearable, as on the chip)
@@ -25,6 +24,21 @@ that uses them. This tool replaces each one:
                           variable the code names: a data point; else vmcu_vol_readN /
                           vmcu_vol_writeN, which decide by the address
   range access            vmcu_range_access (a struct copy)
+
+Library: one host instruction can be a library routine on the dsPIC30F, which has a 16-bit
+ALU, a 17x17 multiplier and an iterative divide, and no floating point. A block is charged,
+on top of its own cost, by the class of each such instruction in it (COSTS.toml [library],
+docs/vmcu.md "Charged library time"): single-float arithmetic, comparison and conversion
+(software float on the chip; double is float there, so the host's float<->double conversions
+cost nothing); an integer divide, or the widening multiply a compiler divides by a constant
+with, is the hardware divide (REPEAT + DIV, `div16`) when its operand was just extended from
+16 bits, else the 32-bit library divide (`div32`); a two-operand multiply is the hardware's
+(nothing extra) when its register operands were just extended from 16 bits, else a 32-bit
+multiply (`mul32`); a call to a math function (sinf, cosf, sincosf = both, atan2f, sqrtf) is
+charged by [calls]. An interrupt service routine (a function named _<source>Interrupt) is
+charged XC16's context save at its entry block and its restore at each block that returns
+([isr]: all of W0-W7 when it calls a function, a few registers when it is a leaf). Node
+firmware is compiled without auto-vectorization, so one host instruction is one operation.
 
 In the zero-time build (--mode zero) block and data points are left out; only register
 accesses reach the vmcu. The result is assembled as usual. Anything the tool does not
@@ -43,6 +57,9 @@ from pathlib import Path
 
 CALL = re.compile(r"^(\s*)(call|jmp)\s+([A-Za-z_.$][\w.$]*)(@PLT)?\s*$")
 LABEL = re.compile(r"^([A-Za-z_.$][\w.$]*):")
+# The labels code can reach other than by falling through: a function and GCC's local jump
+# targets (.L<n>). The debug information's own labels (.LVL, .LBB, .LFB, ...) are not.
+TARGET = re.compile(r"^(\.L\d+|[A-Za-z_$][\w.$]*):")
 INSN = re.compile(r"^\s+([a-z][a-z0-9]*)\b(.*)$")
 TSAN = re.compile(r"__tsan_(unaligned_|volatile_)?(read|write)(\d+)$")
 
@@ -59,21 +76,64 @@ class Costs:
     per_insn: int = 0         # every host instruction of the block (0: the block cost only)
     mem: int = 1              # a data access of up to 16 bits
     wide_halves: bool = False  # accesses wider than 16 bits: two halves, tearable
-    ops: dict[str, int] = field(default_factory=dict)    # host mnemonic -> extra cycles
-    calls: dict[str, int] = field(default_factory=dict)  # library function -> cycles
+    library: dict[str, int] = field(default_factory=dict)  # operation class -> cycles
+    calls: dict[str, int] = field(default_factory=dict)    # math function -> cycles
+    isr: dict[str, int] = field(default_factory=dict)      # context save/restore -> cycles
 
     @classmethod
     def load(cls, path: Path) -> Costs:
         raw = tomllib.loads(path.read_text())
         pts = raw.get("points", {})
-        return cls(block=int(pts.get("block", 4)), per_insn=int(pts.get("per_insn", 0)),
-                   mem=int(pts.get("mem", 1)), wide_halves=bool(pts.get("wide_halves", False)),
-                   ops={k: int(v) for k, v in raw.get("ops", {}).items()},
-                   calls={k: int(v) for k, v in raw.get("calls", {}).items()})
+        costs = cls(block=int(pts.get("block", 4)), per_insn=int(pts.get("per_insn", 0)),
+                    mem=int(pts.get("mem", 1)),
+                    wide_halves=bool(pts.get("wide_halves", False)),
+                    library={k: int(v) for k, v in raw.get("library", {}).items()},
+                    calls={k: int(v) for k, v in raw.get("calls", {}).items()},
+                    isr={k: int(v) for k, v in raw.get("isr", {}).items()})
+        for table, names in (("library", LIBRARY_CLASSES), ("isr", ISR_COSTS)):
+            have = getattr(costs, table)
+            if set(have) != set(names):
+                raise PointError(
+                    f"{path}: [{table}] must give exactly {sorted(names)}; missing "
+                    f"{sorted(set(names) - set(have))}, unknown {sorted(set(have) - set(names))}")
+        return costs
+
+
+# ------------------------------------------------------------------ library work on the chip
+
+# The classes of host instructions that are more than one instruction on the dsPIC30F.
+LIBRARY_CLASSES = ("float_add", "float_mul", "float_div", "float_cmp", "float_from_int",
+                   "float_to_int", "div16", "div32", "mul32")
+ISR_COSTS = ("save_calls", "restore_calls", "save_leaf", "restore_leaf")
+FLOAT_OPS = {
+    **{f"{op}{t}": cls for t in ("ss", "sd") for op, cls in (
+        ("add", "float_add"), ("sub", "float_add"), ("mul", "float_mul"),
+        ("div", "float_div"), ("min", "float_cmp"), ("max", "float_cmp"),
+        ("comi", "float_cmp"), ("ucomi", "float_cmp"))},
+    **{f"cmp{p}{t}": "float_cmp" for t in ("ss", "sd")
+       for p in ("eq", "lt", "le", "unord", "neq", "nlt", "nle", "ord")},
+}
+SQRT_OPS = ("sqrtss", "sqrtsd")  # charged as a call to sqrtf
+DIVIDE = re.compile(r"^i?div[bwlq]$")
+FLOAT_CONV = re.compile(r"^cvt(t?)(ss|sd|si)2(ss|sd|si)[lq]?$")
+# Producers that leave a register holding a value extended from 16 bits or fewer.
+NARROW = re.compile(r"^(movs|movz)(bw|bl|bq|wl|wq|x)$|^(cwtl|cbtw)$")
+ISR_NAME = re.compile(r"^_[A-Za-z0-9]+Interrupt$")
+# Math functions the host may call for what the firmware writes (sincosf: GCC's merge of a
+# sinf and a cosf of one angle; the chip's library has none, so it costs both).
+MERGED_CALLS = {"sincosf": ("sinf", "cosf")}
 
 
 class PointError(Exception):
-    """The assembly holds an instrumentation call this tool cannot translate."""
+    """The assembly holds an instrumentation call this tool cannot translate, or the cost
+    table is incomplete."""
+
+
+# Math functions the firmware may call; each must be priced in costs.toml [calls].
+MATH_FUNCTIONS = {f"{n}{s}" for n in ("sin", "cos", "tan", "asin", "acos", "atan", "atan2",
+                                      "sqrt", "exp", "log", "log10", "pow", "fmod", "floor",
+                                      "ceil", "round", "lround", "sincos", "hypot", "fabs")
+                  for s in ("", "f")}
 
 
 # ------------------------------------------------------------------ where an access points
@@ -171,7 +231,7 @@ class Addresses:
             return None
         for i in range(before - 1, -1, -1):
             line = self.lines[i]
-            if LABEL.match(line) or line.startswith("\t.cfi_startproc"):
+            if TARGET.match(line) or line.startswith("\t.cfi_startproc"):
                 break
             if reg in writes(line):
                 return self._def_value(reg, i, depth)
@@ -222,6 +282,26 @@ class Rewriter:
         self.costs = costs
         self.n = 0
         self.out: list[str] = []
+        # In the function being read: None (not an ISR), else whether the ISR calls out.
+        self.isr: bool | None = None
+
+    @staticmethod
+    def functions(lines: list[str]) -> dict[str, bool | None]:
+        """Every function of the file: None for a plain one; for an interrupt service
+        routine, whether it calls another function (XC16 then saves all of W0-W7)."""
+        out: dict[str, bool | None] = {}
+        name = None
+        for line in lines:
+            m = re.match(r"^\s*\.type\s+([\w.$]+),\s*@function", line)
+            if m:
+                name = m.group(1)
+                out[name] = False if ISR_NAME.match(name) else None
+                continue
+            c = CALL.match(line)
+            if c and name is not None and out[name] is not None and not (
+                    c.group(3).startswith("__sanitizer_") or c.group(3).startswith("__tsan_")):
+                out[name] = True
+        return out
 
     # ------------------------------------------------------------------ block costs
 
@@ -231,16 +311,29 @@ class Rewriter:
         point stands for), each by its class."""
         cost: dict[int, int] = {}
         site = None
+        functions = self.functions(lines)
+        entry = False
         for i, line in enumerate(lines):
             m = CALL.match(line)
             if m and m.group(3) == "__sanitizer_cov_trace_pc":
                 site = i
                 cost[i] = self.costs.block
-                if m.group(2) == "jmp":
+                if entry and self.isr is not None:
+                    cost[i] += self.costs.isr["save_calls" if self.isr else "save_leaf"]
+                entry = False
+                if m.group(2) == "jmp":  # the block point of a block that returns
+                    if self.isr is not None:
+                        cost[i] += self.costs.isr["restore_calls" if self.isr else
+                                                  "restore_leaf"]
                     site = None
                 continue
-            if LABEL.match(line):
-                site = None
+            lm = LABEL.match(line)
+            if lm:
+                if lm.group(1) in functions:
+                    self.isr = functions[lm.group(1)]
+                    entry = True
+                if TARGET.match(line):
+                    site = None
                 continue
             if site is None or _is_directive(line) or not line.strip():
                 continue
@@ -251,14 +344,91 @@ class Rewriter:
             if m and TSAN.match(m.group(3)):
                 continue  # a point of its own
             extra = self.costs.per_insn
-            if m and m.group(2) == "call":
-                extra += self.costs.calls.get(m.group(3), 0)
+            if m:  # a call, or a tail call (jmp) of a function
+                extra += self.call_cost(m.group(3))
+                if m.group(2) == "jmp" and self.isr is not None:
+                    # A tail call out of an ISR: its context restore, with the block.
+                    extra += self.costs.isr["restore_calls" if self.isr else "restore_leaf"]
             else:
-                extra += self.costs.ops.get(op, 0)
+                extra += self.library_cost(lines, i, op, mi.group(2))
             cost[site] += extra
             if op.startswith("j") or op in ("ret", "ud2"):
                 site = None
         return cost
+
+    def call_cost(self, sym: str) -> int:
+        """What a call costs beyond the block: a math function by [calls]; an unknown math
+        function is an error (it would cost nothing)."""
+        names = MERGED_CALLS.get(sym, (sym,))
+        if all(n in self.costs.calls for n in names):
+            return sum(self.costs.calls[n] for n in names)
+        if sym in MATH_FUNCTIONS:
+            raise PointError(f"a call to {sym}, which costs.toml [calls] does not price")
+        return 0
+
+    def library_cost(self, lines: list[str], i: int, op: str, args: str) -> int:
+        """The extra cycles of the host instruction at line i: the library routine or
+        multi-cycle instruction it stands for on the chip."""
+        lib = self.costs.library
+        if op in FLOAT_OPS:
+            return lib[FLOAT_OPS[op]]
+        if op in SQRT_OPS:
+            return self.call_cost("sqrtf")
+        conv = FLOAT_CONV.match(op)
+        if conv:
+            src, dst = conv.group(2), conv.group(3)
+            if src == "si":
+                return lib["float_from_int"]
+            return lib["float_to_int"] if dst == "si" else 0
+        ops = operands(args.split("#")[0])
+        regs = [r for r in map(_reg, ops) if r]
+        if DIVIDE.match(op):
+            return lib["div16"] if op.endswith(("w", "b")) or self.narrow(lines, i, regs) \
+                else lib["div32"]
+        if re.match(r"^i?mul[bwlq]?$", op):
+            if len(ops) == 1 or self.by_reciprocal(lines, i, ops):
+                # A compiler's division by a constant: a product with its reciprocal, shifted.
+                return lib["div16"] if self.narrow(lines, i, regs) else lib["div32"]
+            return 0 if op.endswith(("w", "b")) or self.narrow(lines, i, regs) \
+                else lib["mul32"]
+        return 0
+
+    @staticmethod
+    def by_reciprocal(lines: list[str], i: int, ops: list[str]) -> bool:
+        """Whether the multiply at line i is a division by a constant: a factor wider than
+        16 bits whose product is then shifted right by 32 or more."""
+        imm = [o for o in ops if o.startswith("$")]
+        if not imm or abs(int(imm[0][1:], 0)) < 0x10000:
+            return False
+        for line in lines[i + 1:i + 4]:
+            m = INSN.match(line)
+            if m and re.match(r"^(shr|sar)[lq]$", m.group(1)):
+                sh = operands(m.group(2))
+                if not sh or not sh[0].startswith("$"):
+                    return False
+                return int(sh[0][1:], 0) >= (32 if m.group(1).endswith("q") else 16)
+        return False
+
+    @staticmethod
+    def narrow(lines: list[str], i: int, regs: list[str]) -> bool:
+        """Whether every register in `regs` was last written, on the straight-line code
+        before line i (back to a jump target or the function's start), by an extension from
+        16 bits or fewer: a 16-bit value in a host register."""
+        if not regs:
+            return False
+        for reg in regs:
+            for j in range(i - 1, -1, -1):
+                line = lines[j]
+                if TARGET.match(line) or line.startswith("\t.cfi_startproc"):
+                    return False
+                if reg in writes(line):
+                    mj = INSN.match(line)
+                    if mj is None or not NARROW.match(mj.group(1)):
+                        return False
+                    break
+            else:
+                return False
+        return True
 
     # ------------------------------------------------------------------ emitted code
 
@@ -278,6 +448,27 @@ class Rewriter:
                 f"{indent}movl\t${cost}, {arg}",
                 f"{indent}call\t{reached}@PLT",
                 f"{done}:"]
+
+    def divide(self, line: str, op: str, args: str) -> list[str]:
+        """A host divide with the divisor checked first: a zero divisor is the chip's math
+        error trap (vmcu_math_error_trap, points.c), and the divide is skipped, instead of
+        the host's SIGFPE. The trap keeps every register; the call steps over the red zone
+        (a leaf function may keep data below %rsp)."""
+        ops = operands(args.split("#")[0])
+        if len(ops) != 1:
+            raise PointError(f"a divide with operands this tool does not read: {line.strip()}")
+        divisor = ops[0]
+        width = op[-1]
+        indent = re.match(r"^(\s*)", line).group(1)
+        go, done = self._label(), self._label()
+        check = (f"{indent}test{width}\t{divisor}, {divisor}" if divisor.startswith("%")
+                 else f"{indent}cmp{width}\t$0, {divisor}")
+        return [check, f"{indent}jne\t{go}",
+                f"{indent}leaq\t-128(%rsp), %rsp",
+                f"{indent}call\tvmcu_math_error_trap@PLT",
+                f"{indent}leaq\t128(%rsp), %rsp",
+                f"{indent}jmp\t{done}",
+                f"{go}:", line, f"{done}:"]
 
     @staticmethod
     def tail(indent: str, body: list[str]) -> list[str]:
@@ -323,10 +514,29 @@ class Rewriter:
         costs = self.block_costs(lines)
         addresses = Addresses(lines)
         out = []
+        functions = self.functions(lines)
+        isr: bool | None = None
         for i, line in enumerate(lines):
+            lm = LABEL.match(line)
+            if lm and lm.group(1) in functions:
+                isr = functions[lm.group(1)]
             m = CALL.match(line)
+            mi = INSN.match(line)
+            if isr is not None and self.mode == "timed" and mi and mi.group(1) == "ret":
+                # An ISR's return: XC16's context restore, a point of its own (an ISR
+                # returns nothing, so %rax and %edi are free here, and the flags; a push
+                # aligns the stack for the call, as at a function's entry it is not).
+                indent = re.match(r"^(\s*)", line).group(1)
+                out.extend([f"{indent}pushq\t%rax", f"{indent}.cfi_adjust_cfa_offset 8"] +
+                           self.point(indent, self.costs.isr[
+                               "restore_calls" if isr else "restore_leaf"],
+                               "vmcu_cost_reached") +
+                           [f"{indent}popq\t%rax", f"{indent}.cfi_adjust_cfa_offset -8"])
             if m is None:
-                out.append(line)
+                if mi and DIVIDE.match(mi.group(1)):
+                    out.extend(self.divide(line, mi.group(1), mi.group(2)))
+                else:
+                    out.append(line)
                 continue
             indent, kind, sym = m.group(1), m.group(2), m.group(3)
             if not (sym.startswith("__sanitizer_") or sym.startswith("__tsan_")
@@ -348,13 +558,19 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--mode", choices=("timed", "zero"))
     ap.add_argument("--costs", type=Path, default=DEFAULT_COSTS)
     ap.add_argument("--c-defines", action="store_true",
-                    help="print the built-in block and data costs as -D flags (timing.c)")
+                    help="print the built-in block, data and ISR context costs as -D flags "
+                    "(timing.c, the timed C tests)")
     ap.add_argument("src", type=Path, nargs="?")
     ap.add_argument("dst", type=Path, nargs="?")
     args = ap.parse_args(argv)
-    costs = Costs.load(args.costs)
+    try:
+        costs = Costs.load(args.costs)
+    except (PointError, OSError, tomllib.TOMLDecodeError, ValueError) as e:
+        print(f"points.py: {e}", file=sys.stderr)
+        return 1
     if args.c_defines:
-        print(f"-DVMCU_BUILT_BLOCK={costs.block} -DVMCU_BUILT_MEM={costs.mem}")
+        print(f"-DVMCU_BUILT_BLOCK={costs.block} -DVMCU_BUILT_MEM={costs.mem} "
+              + " ".join(f"-DVMCU_BUILT_ISR_{k.upper()}={v}" for k, v in costs.isr.items()))
         return 0
     if args.mode is None or args.src is None or args.dst is None:
         ap.error("--mode, IN.s and OUT.s are needed")
