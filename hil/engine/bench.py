@@ -615,6 +615,42 @@ def _costs(v, where: str) -> dict[str, int]:
     return {str(k): int(x) for k, x in v.items()}
 
 
+ARRIVAL_ENV = "HIL_ARRIVAL"
+ARRIVAL_KEYS = ("jitter", "stretch", "seed")
+
+
+def arrival_from_env() -> tuple[dict[str, int], int] | None:
+    """Interrupt-arrival fuzzing for every timed node that sets none itself (docs/vmcu.md
+    "The timed mode"): $HIL_ARRIVAL = "jitter=3,stretch=400,seed=7" gives the costs to add
+    and the seed (each node's is the seed plus its index). None when unset or empty."""
+    raw = os.environ.get(ARRIVAL_ENV, "").strip()
+    if not raw:
+        return None
+    got: dict[str, int] = {}
+    for part in raw.split(","):
+        key, sep, value = part.strip().partition("=")
+        if not sep or key not in ARRIVAL_KEYS or not value.strip().isdigit():
+            raise BenchError(f"{ARRIVAL_ENV}={raw!r}: expected comma-separated key=cycles "
+                             f"with keys {', '.join(ARRIVAL_KEYS)}, e.g. "
+                             f"\"jitter=3,stretch=400,seed=1\"")
+        got[key] = int(value)
+    seed = got.pop("seed", 1)
+    costs = _costs(got, ARRIVAL_ENV)
+    if not costs:
+        raise BenchError(f"{ARRIVAL_ENV}={raw!r}: give jitter and/or stretch cycles")
+    return costs, seed
+
+
+def with_arrival(spec: NodeSpec, index: int,
+                 arrival: tuple[dict[str, int], int] | None) -> NodeSpec:
+    """`spec` with $HIL_ARRIVAL's fuzzing if it is timed and sets no jitter or stretch."""
+    if arrival is None or spec.timing != "timed" or \
+            spec.costs.get("jitter") or spec.costs.get("stretch"):
+        return spec
+    costs, seed = arrival
+    return replace(spec, costs={**spec.costs, **costs}, timing_seed=seed + index)
+
+
 def _slaves(v, where: str) -> tuple[SlaveSpec, ...]:
     if not isinstance(v, list):
         raise BenchError(f"{where}: expected a list of node names or tables")

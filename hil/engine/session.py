@@ -27,7 +27,7 @@ import math
 from pathlib import Path
 
 from hil.engine import link
-from hil.engine.bench import Bench, BenchError
+from hil.engine.bench import Bench, BenchError, arrival_from_env, with_arrival
 from hil.engine.link import McEmuState, Outputs, Pose, Sync
 from hil.engine.process import (
     DEFAULT_TIMEOUT_S,
@@ -367,6 +367,7 @@ class BenchSession:
         if on_torn not in ("raise", "record"):
             raise ValueError(f"on_torn={on_torn!r}: 'raise' or 'record'")
         bench.check()
+        arrival = arrival_from_env()
         eng = EngineProcess.spawn(timeout_s=timeout_s)
         try:
             handles = []
@@ -384,8 +385,10 @@ class BenchSession:
                 eng.queue(link.quantum(bench.quantum_ns))
             out = eng.start()
             _board_faults(bench, eng)
-            # The time model, before the first run starts the firmware (docs/vmcu.md "Time").
+            # The time model, before the first run starts the firmware (docs/vmcu.md "Time"),
+            # with $HIL_ARRIVAL's interrupt-arrival fuzzing where a timed node has none.
             for i, spec in enumerate(bench.nodes):
+                spec = with_arrival(spec, i, arrival)
                 eng.queue(link.node_request(i, v1.timing(
                     spec.timing == "timed", v1.Costs(**spec.costs), spec.timing_seed)))
         except BaseException:
