@@ -23,6 +23,7 @@ COMMAND_MODULES = (
     "hil.robot.cli",  # umbmark
     "hil.bringup.cli",  # bringup run (and report, serve: hil/bringup/report_cli.py)
     "hil.farm.cli",  # farm
+    "hil.mutate.cli",  # mutate
 )
 
 

@@ -248,6 +248,23 @@ class PlantFile(Struct, forbid_unknown_fields=True, kw_only=True, frozen=True):
     doc: str = ""
 
 
+# ------------------------------------------------------------------ equivalent mutants
+
+
+class EquivalentMutant(Struct, forbid_unknown_fields=True, kw_only=True, frozen=True):
+    """One [[mutant]] of fixtures/mutants/equivalent.toml (docs/mutation.md)."""
+
+    id: Name  # as `hil mutate --list` prints it
+    reason: Annotated[str, Meta(min_length=10, description="why no test can tell it apart")]
+    site: str = ""  # file:line:column when it was judged, for the reader
+
+
+class EquivalentFile(Struct, forbid_unknown_fields=True, kw_only=True, frozen=True):
+    """fixtures/mutants/*.toml: mutants that behave as the firmware does, with the reason."""
+
+    mutant: list[EquivalentMutant] = field(default_factory=list)
+
+
 # ------------------------------------------------------------------ checking
 
 
