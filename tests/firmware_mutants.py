@@ -1,62 +1,58 @@
 """Mutants of the dsPID firmware for the tests that must catch them (no tests here).
 
-A mutant is the firmware tree copied to a temporary folder with one textual change, built
-there as a node (make -C <copy>/firmware BUILD=<dir> <dir>/nodes/dspid.so) next to a link to
-the real engine, so `HIL_BUILD=<dir>` runs it. Each change names the text it replaces, which
-must be found exactly once: a mutant that silently stopped applying would pass every test.
+Each is built by the mutation tool's library (hil/mutate, docs/mutation.md): a snapshot of
+the firmware built once in a temporary folder, each mutant copied from it with its change and
+rebuilt there, beside links to the real engine, so `HIL_BUILD=<folder>` runs it. The critical
+sections are the remove-critical-section operator's mutants of the named functions; the
+priority mutant is written by hand (6 -> 1, far below the heartbeat, where the operator goes
+one level). Either must be found exactly once: a mutant that silently stopped applying would
+pass every test.
 """
 
 from __future__ import annotations
 
 import os
-import shutil
-import subprocess
 from pathlib import Path
 
+from hil.engine.process import build_dir
+from hil.mutate import build, sites
+
 REPO = Path(__file__).resolve().parents[1]
+FIRMWARE = REPO / "firmware"
 
-# name -> [(file under firmware/, old text, new text)]
-MUTANTS = {
-    # The capture ISR below the heartbeat's priority: the heartbeat preempts it in the middle
-    # of the speed window it hands over (board.h says why they share a level).
-    "capture_priority_1": [("dspid/board.h", "#define IPL_CAPTURE 6", "#define IPL_CAPTURE 1")],
-    # The main loop's read-and-zero of the odometry accumulator without masking INT0.
-    "int0_unmasked_take": [(
-        "dspid/heartbeat.c",
-        "    IEC0bits.INT0IE = 0;         "
-        "/* a pending heartbeat waits in INT0IF for a few cycles */\n"
-        "    counts = odometry_take(&heartbeat_odometry);\n"
-        "    IEC0bits.INT0IE = 1;\n",
-        "    counts = odometry_take(&heartbeat_odometry);\n")],
-    # The 32-bit speed constant written by the main loop (an `L` command) without masking the
-    # heartbeat ISR that reads it: two 16-bit stores on the chip, an ISR may see half of it.
-    "kvel_unmasked_write": [(
-        "dspid/heartbeat.c",
-        "    IEC0bits.INT0IE = 0;\n"
-        "    heartbeat_meter.kvel = kvel;\n"
-        "    IEC0bits.INT0IE = 1;\n",
-        "    heartbeat_meter.kvel = kvel;\n")],
-}
+# The capture ISR below the heartbeat's priority: the heartbeat preempts it in the middle of
+# the speed window it hands over (board.h says why they share a level).
+_TEXT = {"capture_priority_1": [("dspid/board.h", "#define IPL_CAPTURE 6",
+                                 "#define IPL_CAPTURE 1")]}
+# name -> the function whose masking of INT0 the mutant drops:
+#   int0_unmasked_take   the main loop's read-and-zero of the odometry accumulator
+#   kvel_unmasked_write  the 32-bit speed constant written by the main loop (an `L` command)
+#                        while the heartbeat ISR reads it: two 16-bit stores on the chip
+_UNMASKED = {"int0_unmasked_take": "heartbeat_take_counts",
+             "kvel_unmasked_write": "heartbeat_set_kvel"}
+MUTANTS = (*_TEXT, *_UNMASKED)
 
 
-def build_mutant(name: str, where: Path) -> Path:
-    """Build mutant `name` under `where`; the folder to use as HIL_BUILD."""
-    src = where / "firmware"
-    shutil.copytree(REPO / "firmware", src)
-    for rel, old, new in MUTANTS[name]:
-        path = src / rel
-        text = path.read_text()
-        if text.count(old) != 1:
-            raise AssertionError(f"mutant {name}: {rel} no longer has the text it changes "
-                                 f"exactly once; update tests/firmware_mutants.py")
-        path.write_text(text.replace(old, new))
-    build = where / "build"
-    san = os.environ.get("HIL_BUILD", "").rstrip("/").endswith("asan")
-    cmd = ["make", "-s", "-C", str(src), f"BUILD={build}", f"ROOT={where}",
-           f"-j{os.cpu_count() or 1}", str(build / "nodes" / "dspid.so")]
-    if san:
-        cmd.insert(3, "SAN=1")
-    subprocess.run(cmd, check=True, stdout=subprocess.DEVNULL)
-    engine = REPO / "build" / ("asan" if san else "host") / "engine"
-    (build / "engine").symlink_to(engine)
-    return build
+def mutant(name: str) -> sites.Mutant:
+    """The mutant called `name`."""
+    if name in _TEXT:
+        return sites.from_text(name, "dspid", _TEXT[name], FIRMWARE)
+    found = sites.enumerate_mutants("dspid", FIRMWARE, ["remove-critical-section"])
+    return sites.only(found, "remove-critical-section", function=_UNMASKED[name])
+
+
+def snapshot(where: Path) -> build.Snapshot:
+    """The unmutated dsPID built in `where`, to build mutants from."""
+    reference = build_dir()
+    return build.create_snapshot(where, ("dspid",), FIRMWARE, reference,
+                                 san=reference.name == "asan", jobs=os.cpu_count() or 1)
+
+
+def build_mutant(name: str, where: Path, snap: build.Snapshot | None = None) -> Path:
+    """Build mutant `name` under `where` (from `snap`, else a snapshot made there); the folder
+    to use as HIL_BUILD."""
+    snap = snap or snapshot(where / "pristine")
+    result = build.build_mutant(mutant(name), where / "mutant", snap)
+    if not (result.ok and result.rebuilt):
+        raise AssertionError(f"mutant {name} did not build into a new dspid.so:\n{result.log}")
+    return result.build

@@ -10,7 +10,7 @@ from dataclasses import replace
 from pathlib import Path
 
 import pytest
-from firmware_mutants import build_mutant
+from firmware_mutants import build_mutant, snapshot
 
 from hil.engine.torn import TornAccess
 from hil.fuzz import arrival
@@ -24,8 +24,9 @@ REPRODUCER = Path(__file__).resolve().parents[1] / "fixtures" / "fuzz" / "arriva
 
 @pytest.fixture(scope="module")
 def mutants(tmp_path_factory):
-    """name -> HIL_BUILD folder of each mutant (built once, about 20 s each)."""
-    return {name: build_mutant(name, tmp_path_factory.mktemp(name))
+    """name -> HIL_BUILD folder of each mutant (one snapshot build, then a few s each)."""
+    snap = snapshot(tmp_path_factory.mktemp("pristine"))
+    return {name: build_mutant(name, tmp_path_factory.mktemp(name), snap)
             for name in ("capture_priority_1", "int0_unmasked_take", "kvel_unmasked_write")}
 
 
