@@ -493,6 +493,10 @@ def test_the_report_follows_its_documented_schema(tmp_path):
     assert "survivors (diffs in" in text and "s  dspid/a.c:2:5" in text
     assert "equivalent (listed, not run):" in text and "detail of e" in text
     assert len(text.splitlines()) < 25
+    many = {**doc, "mutants": [{**doc["mutants"][4], "id": f"e{i}"} for i in range(12)]}
+    text = report.summary(many, out)
+    assert "e4  dspid/a.c" in text and "e5  " not in text
+    assert "  ... and 7 more (report.json)" in text
 
 
 def test_equivalents_are_read_with_their_reasons(tmp_path):

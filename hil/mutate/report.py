@@ -41,6 +41,8 @@ from hil.mutate.run import (
 )
 
 SCHEMA = 1
+SHOW_SURVIVORS = 20  # lines of the summary per group, so that it fits a screen
+SHOW_OTHERS = 5
 SURVIVORS = "survivors"
 REPORT = "report.json"
 
@@ -152,17 +154,21 @@ def summary(doc: dict[str, Any], out: Path) -> str:
         f"unmutated tests {doc['baseline']['tests_s']:.1f} s, per-mutant timeout "
         f"{doc['timeout_s']:.0f} s)",
     ]
-    groups = [("survived", SURVIVED, f"survivors (diffs in {out / SURVIVORS}):"),
-              ("timeout", TIMEOUT, "killed by timeout:"),
-              ("equivalent", EQUIVALENT, "equivalent (listed, not run):"),
-              ("error", "error", "errors (not scored):")]
-    for _, status, title in groups:
+    # (verdict, heading, at most this many lines: the rest are in report.json)
+    groups = [(SURVIVED, f"survivors (diffs in {out / SURVIVORS}):", SHOW_SURVIVORS),
+              (TIMEOUT, "killed by timeout:", SHOW_OTHERS),
+              (EQUIVALENT, "equivalent (listed, not run):", SHOW_OTHERS),
+              ("error", "errors (not scored):", SHOW_OTHERS)]
+    for status, title, most in groups:
         rows = [(m["id"], f"{m['file']}:{m['line']}:{m['column']}",
                  _short(f"{m['original']} -> {m['replacement']}")
                  if status == SURVIVED else _short(m["detail"]))
                 for m in doc["mutants"] if m["status"] == status]
         if rows:
             lines.append(title)
-            lines.extend("  " + r for r in tables.render(rows, header=False, pad_last=False))
+            shown = tables.render(rows[:most], header=False, pad_last=False)
+            lines.extend("  " + r for r in shown)
+            if len(rows) > most:
+                lines.append(f"  ... and {len(rows) - most} more (report.json)")
     lines.append(f"report: {out / REPORT}")
     return "\n".join(lines)
