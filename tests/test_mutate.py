@@ -5,10 +5,13 @@ mutants: one killed, one surviving (in code the selected tests never reach), one
 from __future__ import annotations
 
 import json
+import os
 import shutil
+import signal
 import subprocess
 import sys
 import textwrap
+import threading
 import time
 from pathlib import Path
 
@@ -439,14 +442,42 @@ def test_a_run_over_its_timeout_is_killed_with_what_it_started(tmp_path):
     got = run.run_tests(ROOT / "build" / "host", [probe], 4, ROOT)
     assert got.status == run.TIMEOUT and got.returncode is None
     assert time.monotonic() - t0 < 30
-    pid = int(pid_file.read_text())
-    for _ in range(50):  # the killed child is reaped by init shortly
-        if not Path(f"/proc/{pid}").exists() or "Z" in Path(f"/proc/{pid}/stat").read_text(
-                ).split()[2]:
-            break
+    _assert_gone(int(pid_file.read_text()))
+
+
+def _assert_gone(pid: int) -> None:
+    for _ in range(50):  # a killed child is reaped by init shortly
+        stat = Path(f"/proc/{pid}/stat")
+        try:
+            if stat.read_text().rsplit(")", 1)[1].split()[0] == "Z":
+                return
+        except FileNotFoundError:
+            return
         time.sleep(0.1)
-    else:
-        pytest.fail(f"the test's child {pid} outlived the timeout")
+    pytest.fail(f"the test's child {pid} outlived its run")
+
+
+def test_an_interrupted_run_ends_with_what_it_started(tmp_path):
+    pid_file = tmp_path / "child.pid"
+    probe = _test_file(tmp_path, f'''
+        import subprocess, time
+        def test_hangs():
+            child = subprocess.Popen(["sleep", "120"])
+            open({str(pid_file)!r}, "w").write(str(child.pid))
+            time.sleep(120)
+        ''')
+
+    def interrupt_when_started():
+        for _ in range(300):
+            if pid_file.exists() and pid_file.read_text():
+                break
+            time.sleep(0.1)
+        os.kill(os.getpid(), signal.SIGINT)
+
+    threading.Thread(target=interrupt_when_started, daemon=True).start()
+    with pytest.raises(KeyboardInterrupt):
+        run.run_tests(ROOT / "build" / "host", [probe], 300, ROOT)
+    _assert_gone(int(pid_file.read_text()))
 
 
 # ------------------------------------------------------------------ the report
@@ -545,6 +576,15 @@ def test_a_bad_equivalents_file_or_out_folder_is_refused(tmp_path):
     afile.write_text("")
     proc = hil("mutate", "--tests", "tests/test_dspid_safety.py", "--out", str(afile))
     assert proc.returncode == 2 and "is a file, not a folder" in proc.stderr
+
+
+def test_mutate_needs_a_checkout(monkeypatch, capsys):
+    from hil import cli, locations
+
+    monkeypatch.setattr(locations, "checkout", lambda: None)
+    assert cli.main(["mutate", "--list"]) == 2
+    err = capsys.readouterr().err
+    assert "hil mutate works on the repository's files" in err and "from a checkout" in err
 
 
 def test_list_prints_the_same_sites_for_the_same_seed():

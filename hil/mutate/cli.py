@@ -9,7 +9,7 @@
 Exit status: 0 done (the score is a figure, not a verdict), 1 the score is below --min-score,
 2 bad input (unknown firmware or operator, a test path that does not exist, nothing to mutate,
 a selection that fails on the unmutated firmware, a bad equivalents file), 3 the unmutated
-firmware does not build.
+firmware does not build, 130 / 143 interrupted by SIGINT / SIGTERM (no report).
 """
 
 from __future__ import annotations
@@ -167,6 +167,20 @@ def _progress(o: run.Outcome, done: int, total: int) -> None:
 
 
 def main(args: argparse.Namespace) -> int:
+    """Run `hil mutate`; SIGINT and SIGTERM stop it, the test runs under way with it."""
+    from hil.fuzz.campaign import Terminated, sigterm_interrupts
+
+    try:
+        with sigterm_interrupts():
+            return _main(args)
+    except KeyboardInterrupt as exc:
+        term = isinstance(exc, Terminated)
+        print(f"hil mutate: {'terminated (SIGTERM)' if term else 'interrupted (SIGINT)'}: "
+              "the test runs under way were stopped, no report written", file=sys.stderr)
+        return 143 if term else 130
+
+
+def _main(args: argparse.Namespace) -> int:
     t0 = time.monotonic()
     try:
         root = locations.require_checkout("hil mutate")

@@ -81,6 +81,7 @@ def _first_failure(output: str) -> str:
 # interrupted session can end them and the simulators they started.
 _RUNNING: set[subprocess.Popen[str]] = set()
 _RUNNING_LOCK = threading.Lock()
+_STOP = threading.Event()  # set by stop_running(): no new run starts
 
 
 def _kill_group(proc: subprocess.Popen[str]) -> None:
@@ -91,8 +92,9 @@ def _kill_group(proc: subprocess.Popen[str]) -> None:
 
 
 def stop_running() -> None:
-    """Kill every pytest run under way, with what it started."""
+    """Kill every pytest run under way, with what it started, and start no other."""
     with _RUNNING_LOCK:
+        _STOP.set()
         procs = list(_RUNNING)
     for p in procs:
         _kill_group(p)
@@ -103,10 +105,12 @@ def run_tests(build: Path, tests: Sequence[str], timeout_s: float, cwd: Path) ->
     process group pytest made (its simulators too) is killed."""
     env = {**os.environ, "HIL_BUILD": str(build)}
     t0 = time.monotonic()
-    proc = subprocess.Popen(pytest_command(tests), cwd=cwd, env=env, text=True,
-                            stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
-                            start_new_session=True)
     with _RUNNING_LOCK:
+        if _STOP.is_set():
+            return TestRun(ERROR, None, 0.0, "stopped before it started", "")
+        proc = subprocess.Popen(pytest_command(tests), cwd=cwd, env=env, text=True,
+                                stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
+                                start_new_session=True)
         _RUNNING.add(proc)
     try:
         out, _ = proc.communicate(timeout=timeout_s)
@@ -115,6 +119,10 @@ def run_tests(build: Path, tests: Sequence[str], timeout_s: float, cwd: Path) ->
         out, _ = proc.communicate()
         return TestRun(TIMEOUT, None, time.monotonic() - t0,
                        f"no verdict after {timeout_s:.0f} s; killed", out)
+    except BaseException:  # Ctrl-C or SIGTERM while waiting: the run goes too
+        _kill_group(proc)
+        proc.communicate()
+        raise
     finally:
         with _RUNNING_LOCK:
             _RUNNING.discard(proc)
@@ -169,6 +177,7 @@ def run_mutants(mutants: Sequence[Mutant], snapshot: Snapshot, tests: Sequence[s
     """Build and test each mutant (jobs at a time) in work/mNNNN; the outcomes in the
     mutants' order. Mutants listed in `equivalents` (id -> reason) are not built."""
     equivalents = equivalents or {}
+    _STOP.clear()
     outcomes: list[Outcome | None] = [None] * len(mutants)
     done = 0
     lock = threading.Lock()
@@ -183,6 +192,8 @@ def run_mutants(mutants: Sequence[Mutant], snapshot: Snapshot, tests: Sequence[s
 
     def task(i: int) -> None:
         m = mutants[i]
+        if _STOP.is_set():
+            return
         try:
             o = _one(m, work / f"m{i:04d}", snapshot, tests, timeout_s, cwd, keep)
         except Exception as e:  # a broken folder or tool: that mutant's error, not the run's
