@@ -617,8 +617,8 @@ def test_a_run_on_dspid_mutants_kills_one_keeps_a_survivor_and_counts_a_stillbor
     eq.write_text(f'[[mutant]]\nid = "{listed.id}"\nreason = "listed by the test as one"\n')
     out = tmp_path / "out"
     args = ["mutate", "--firmware", "dspid", "--tests", "tests/test_dspid_safety.py",
-            "--jobs", "2", "--out", str(out), "--equivalents", str(eq), "--min-score", "0.9",
-            "--work", str(tmp_path / "work")]
+            "--keyword", "heartbeat", "--jobs", "2", "--out", str(out), "--equivalents",
+            str(eq), "--min-score", "0.9", "--work", str(tmp_path / "work")]
     for m in (killed, survivor, stillborn, listed):
         args += ["--mutant", m.id]
     proc = hil(*args)
@@ -638,5 +638,6 @@ def test_a_run_on_dspid_mutants_kills_one_keeps_a_survivor_and_counts_a_stillbor
     assert "+        if (++led_phase_ms >= (LED1_PERIOD_MS + 1)) {" in diffs[0].read_text()
     assert f"survivors (diffs in {out / 'survivors'}):" in proc.stdout
     assert list((tmp_path / "work").iterdir()) == []  # the build folders are gone
-    assert doc["tests"] == ["tests/test_dspid_safety.py"] and doc["sites"] == len(found)
+    assert doc["tests"] == ["tests/test_dspid_safety.py", "-k", "heartbeat"]
+    assert doc["sites"] == len(found) and f"--mutant {killed.id}" in doc["command"]
     assert doc["nodes"] == ["dspid"]

@@ -151,14 +151,16 @@ def _command(args: argparse.Namespace, tests: list[str]) -> str:
         parts += ["--timeout", f"{args.timeout:g}"]
     if args.min_score is not None:
         parts += ["--min-score", f"{args.min_score:g}"]
+    if args.equivalents:
+        parts += ["--equivalents", str(args.equivalents)]
     parts += ["--out", str(args.out)]
     return shlex.join(parts)
 
 
 def _progress(o: run.Outcome, done: int, total: int) -> None:
     width = len(str(total))
-    what = {run.STILLBORN: lambda: o.detail.splitlines()[0] if o.detail else "",
-            run.KILLED: lambda: o.detail}.get(o.status, lambda: "")()
+    what = (o.detail.splitlines() or [""])[0] if o.status in (
+        run.STILLBORN, run.KILLED, run.TIMEOUT, run.ERROR, run.UNUSED) else ""
     times = "" if o.status == run.EQUIVALENT else \
         f" (build {o.build_s:.1f} s, tests {o.test_s:.1f} s)"
     tail = f": {' '.join(what.split())[:100]}" if what else ""
