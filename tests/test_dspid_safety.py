@@ -43,6 +43,26 @@ def test_missing_heartbeats_stop_the_motor_and_latch_minus_40(mc):
     assert mc.status() == STATUS["heartbeat_lost"]
 
 
+def test_a_heartbeat_loss_is_declared_within_the_loss_time_of_the_last_beat(mc):
+    """The last beat at a known instant t0, at four phases against dsPID's own 1 ms TMR1
+    that counts the missing beats: the bridge goes off HEARTBEAT_LOST_MS after it at the
+    earliest and within one count (1 ms) more (measured: 5.004-5.754 ms). A count that waits
+    for one more millisecond, or one less, is outside at every phase."""
+    for phase_ms in (0.0, 0.25, 0.5, 0.75):
+        mc.mcu.heartbeat_every(MS)                 # beating again: the bridge back on
+        mc.run_ms(10 + phase_ms)
+        assert mc.pin("hbridge") == "1"
+        t0 = mc.now
+        mc.mcu.heartbeat_every(MS, at=t0)          # one beat at t0 ...
+        mc.mcu.heartbeat_every(0, at=t0 + MS // 2)  # ... and none after it
+        mc.run_ms(HEARTBEAT_LOST_MS + 2)
+        off = [e.t_ns for e in mc.pin_changes("hbridge", t0) if e.value == "0"]
+        assert off, f"phase {phase_ms} ms: the bridge stayed on"
+        after_ms = (off[0] - t0) / MS
+        assert HEARTBEAT_LOST_MS <= after_ms < HEARTBEAT_LOST_MS + 1, (
+            f"phase {phase_ms} ms: the loss declared {after_ms:.3f} ms after the last beat")
+
+
 def test_four_missing_heartbeats_are_not_yet_a_loss(mc):
     t = stop_heartbeat(mc)
     mc.mcu.heartbeat_every(MS, at=t + (HEARTBEAT_LOST_MS - 1) * MS)
