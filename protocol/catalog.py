@@ -32,6 +32,9 @@ INT_RANGES: dict[str, tuple[int, int]] = {
     "uint32": (0, 2**32 - 1),
 }
 
+# The bits of the `state` byte in dsPID's `G` (read_all_state) reply ([protocol] constants).
+MC_STATE_BITS = ("mc_state_error", "mc_state_hb_lost", "mc_state_overload", "mc_state_stopped")
+
 
 class CatalogError(ValueError):
     """The catalogue file is inconsistent; the message says where and what."""
@@ -239,6 +242,11 @@ def load(path: Path | str = CATALOG_PATH) -> Catalog:
         if not isinstance(v, int) or not low <= v <= top:
             raise CatalogError(f"{path}: [protocol] {key} must be an integer {low}..{top} (what "
                                "the 'K'/'L' commands carry)")
+    bits = [consts.get(key) for key in MC_STATE_BITS]
+    if not all(isinstance(b, int) and 0 < b < 256 and b & (b - 1) == 0 for b in bits) or \
+            len(set(bits)) != len(bits):
+        raise CatalogError(f"{path}: [protocol] {', '.join(MC_STATE_BITS)} must be distinct "
+                           "single bits of one byte (the `state` of dsPID's `G` reply)")
     max_data = consts["max_rx_buff"] - 1
 
     statuses = tuple(

@@ -26,6 +26,11 @@ MC_KP_DEFAULT: int = int(_K["mc_kp_default"])
 MC_KI_DEFAULT: int = int(_K["mc_ki_default"])
 MC_KD_DEFAULT: int = int(_K["mc_kd_default"])
 MC_KVEL_DEFAULT: int = int(_K["mc_kvel_default"])
+# the bits of the state byte in dsPID's `G` (read_all_state) reply, what dsODO polls
+MC_STATE_ERROR: int = int(_K["mc_state_error"])        # a status is latched: read it with `e`
+MC_STATE_HB_LOST: int = int(_K["mc_state_hb_lost"])    # no heartbeat now: motor stopped
+MC_STATE_OVERLOAD: int = int(_K["mc_state_overload"])  # overload latched: bridge off until `W`
+MC_STATE_STOPPED: int = int(_K["mc_state_stopped"])    # stopped by itself since the last W/S/H
 
 __all__ = [
     "BAUD",
@@ -40,6 +45,10 @@ __all__ = [
     "MC_KI_DEFAULT",
     "MC_KP_DEFAULT",
     "MC_KVEL_DEFAULT",
+    "MC_STATE_ERROR",
+    "MC_STATE_HB_LOST",
+    "MC_STATE_OVERLOAD",
+    "MC_STATE_STOPPED",
     "RX_TIMEOUT_TICKS",
     "TICK_US",
     "XTAL_HZ",

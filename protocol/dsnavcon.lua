@@ -59,6 +59,7 @@ local e_length = ProtoExpert.new("dsnavcon.data.length", "Data length differs fr
 
 local F_mc_set_id_request_new_id = ProtoField.string("dsnavcon.mc.set_id.request.new_id", "new_id")
 local F_mc_set_speed_request_speed = ProtoField.int16("dsnavcon.mc.set_speed.request.speed", "speed [mm/s]", base.DEC)
+local F_mc_set_speed_no_rearm_request_speed = ProtoField.int16("dsnavcon.mc.set_speed_no_rearm.request.speed", "speed [mm/s]", base.DEC)
 local F_mc_set_gains_request_kp = ProtoField.int16("dsnavcon.mc.set_gains.request.kp", "kp", base.DEC)
 local F_mc_set_gains_request_ki = ProtoField.int16("dsnavcon.mc.set_gains.request.ki", "ki", base.DEC)
 local F_mc_set_gains_request_kd = ProtoField.int16("dsnavcon.mc.set_gains.request.kd", "kd", base.DEC)
@@ -69,6 +70,10 @@ local F_mc_read_current_reply_current = ProtoField.int16("dsnavcon.mc.read_curre
 local F_mc_read_all_reply_speed = ProtoField.int16("dsnavcon.mc.read_all.reply.speed", "speed [mm/s]", base.DEC)
 local F_mc_read_all_reply_current = ProtoField.int16("dsnavcon.mc.read_all.reply.current", "current [mA]", base.DEC)
 local F_mc_read_all_reply_counts = ProtoField.int32("dsnavcon.mc.read_all.reply.counts", "counts [counts]", base.DEC)
+local F_mc_read_all_state_reply_speed = ProtoField.int16("dsnavcon.mc.read_all_state.reply.speed", "speed [mm/s]", base.DEC)
+local F_mc_read_all_state_reply_current = ProtoField.int16("dsnavcon.mc.read_all_state.reply.current", "current [mA]", base.DEC)
+local F_mc_read_all_state_reply_counts = ProtoField.int32("dsnavcon.mc.read_all_state.reply.counts", "counts [counts]", base.DEC)
+local F_mc_read_all_state_reply_state = ProtoField.uint8("dsnavcon.mc.read_all_state.reply.state", "state", base.DEC)
 local F_mc_read_version_reply_version = ProtoField.string("dsnavcon.mc.read_version.reply.version", "version")
 local F_mc_read_status_reply_status = ProtoField.int16("dsnavcon.mc.read_status.reply.status", "status", base.DEC)
 local F_supervisor_read_mean_reply_vmean = ProtoField.int16("dsnavcon.supervisor.read_mean.reply.vmean", "vmean [mm/s]", base.DEC)
@@ -122,6 +127,7 @@ p.fields = {
     f_checksum_status, f_stray, f_continuation, f_reassembled_in,
     F_mc_set_id_request_new_id,
     F_mc_set_speed_request_speed,
+    F_mc_set_speed_no_rearm_request_speed,
     F_mc_set_gains_request_kp,
     F_mc_set_gains_request_ki,
     F_mc_set_gains_request_kd,
@@ -132,6 +138,10 @@ p.fields = {
     F_mc_read_all_reply_speed,
     F_mc_read_all_reply_current,
     F_mc_read_all_reply_counts,
+    F_mc_read_all_state_reply_speed,
+    F_mc_read_all_state_reply_current,
+    F_mc_read_all_state_reply_counts,
+    F_mc_read_all_state_reply_state,
     F_mc_read_version_reply_version,
     F_mc_read_status_reply_status,
     F_supervisor_read_mean_reply_vmean,
@@ -189,6 +199,7 @@ p.prefs.node = Pref.enum("Node kind", 0, "Whose command names apply to bare pack
 NODES[0] = {key = "mc", title = "Motor controller (dsPID, dsPIC30F4012)", cmds = {
     [73] = {name = "set_id", request = {len = 1, fields = {{f = F_mc_set_id_request_new_id, name = "new_id", type = "char", size = 1, signed = false, scale = 1.0, unit = ""}}}},  -- 'I'
     [87] = {name = "set_speed", request = {len = 2, fields = {{f = F_mc_set_speed_request_speed, name = "speed", type = "int16", size = 2, signed = true, scale = 1.0, unit = "mm/s"}}}},  -- 'W'
+    [83] = {name = "set_speed_no_rearm", request = {len = 2, fields = {{f = F_mc_set_speed_no_rearm_request_speed, name = "speed", type = "int16", size = 2, signed = true, scale = 1.0, unit = "mm/s"}}}},  -- 'S'
     [72] = {name = "halt", request = {len = 0, fields = {}}},  -- 'H'
     [75] = {name = "set_gains", request = {len = 6, fields = {{f = F_mc_set_gains_request_kp, name = "kp", type = "int16", size = 2, signed = true, scale = 0.0001, unit = ""}, {f = F_mc_set_gains_request_ki, name = "ki", type = "int16", size = 2, signed = true, scale = 0.0001, unit = ""}, {f = F_mc_set_gains_request_kd, name = "kd", type = "int16", size = 2, signed = true, scale = 0.0001, unit = ""}}}},  -- 'K'
     [76] = {name = "set_kvel", request = {len = 4, fields = {{f = F_mc_set_kvel_request_kvel, name = "kvel", type = "int32", size = 4, signed = true, scale = 1.0, unit = ""}}}},  -- 'L'
@@ -196,6 +207,7 @@ NODES[0] = {key = "mc", title = "Motor controller (dsPID, dsPIC30F4012)", cmds =
     [86] = {name = "read_speed", request = {len = 0, fields = {}}, reply = {len = 2, fields = {{f = F_mc_read_speed_reply_speed, name = "speed", type = "int16", size = 2, signed = true, scale = 1.0, unit = "mm/s"}}}},  -- 'V'
     [67] = {name = "read_current", request = {len = 0, fields = {}}, reply = {len = 2, fields = {{f = F_mc_read_current_reply_current, name = "current", type = "int16", size = 2, signed = true, scale = 1.0, unit = "mA"}}}},  -- 'C'
     [65] = {name = "read_all", request = {len = 0, fields = {}}, reply = {len = 8, fields = {{f = F_mc_read_all_reply_speed, name = "speed", type = "int16", size = 2, signed = true, scale = 1.0, unit = "mm/s"}, {f = F_mc_read_all_reply_current, name = "current", type = "int16", size = 2, signed = true, scale = 1.0, unit = "mA"}, {f = F_mc_read_all_reply_counts, name = "counts", type = "int32", size = 4, signed = true, scale = 1.0, unit = "counts"}}}},  -- 'A'
+    [71] = {name = "read_all_state", request = {len = 0, fields = {}}, reply = {len = 9, fields = {{f = F_mc_read_all_state_reply_speed, name = "speed", type = "int16", size = 2, signed = true, scale = 1.0, unit = "mm/s"}, {f = F_mc_read_all_state_reply_current, name = "current", type = "int16", size = 2, signed = true, scale = 1.0, unit = "mA"}, {f = F_mc_read_all_state_reply_counts, name = "counts", type = "int32", size = 4, signed = true, scale = 1.0, unit = "counts"}, {f = F_mc_read_all_state_reply_state, name = "state", type = "uint8", size = 1, signed = false, scale = 1.0, unit = ""}}}},  -- 'G'
     [82] = {name = "read_version", request = {len = 0, fields = {}}, reply = {len = nil, fields = {{f = F_mc_read_version_reply_version, name = "version", type = "ascii", size = nil, signed = false, scale = 1.0, unit = ""}}}},  -- 'R'
     [101] = {name = "read_status", request = {len = 0, fields = {}}, reply = {len = 2, fields = {{f = F_mc_read_status_reply_status, name = "status", type = "int16", size = 2, signed = true, scale = 1.0, unit = ""}}}},  -- 'e'
 }}

@@ -18,6 +18,11 @@ class _McCommands(NodeCommands):
         speed: int
 
     @dataclass(frozen=True, repr=False)
+    class SetSpeedNoRearm(Payload):
+        # 'S' set_speed_no_rearm request
+        speed: int
+
+    @dataclass(frozen=True, repr=False)
     class Halt(Payload):
         # 'H' halt request
         pass
@@ -75,6 +80,19 @@ class _McCommands(NodeCommands):
         speed: int
         current: int
         counts: int
+
+    @dataclass(frozen=True, repr=False)
+    class ReadAllState(Payload):
+        # 'G' read_all_state request
+        pass
+
+    @dataclass(frozen=True, repr=False)
+    class ReadAllStateReply(Payload):
+        # 'G' read_all_state reply
+        speed: int
+        current: int
+        counts: int
+        state: int
 
     @dataclass(frozen=True, repr=False)
     class ReadVersion(Payload):

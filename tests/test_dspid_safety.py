@@ -117,3 +117,76 @@ def test_the_bridge_stays_off_after_an_overload_until_the_next_w(mc):
     assert mc.var("overload") == 0
     assert mc.pin("hbridge") == "1"
     assert mc.var("speed_ref") == 150
+
+
+# ------------------------------------------------------------------ `G`: the state bits
+
+
+ERROR, HB_LOST, OVERLOAD, STOPPED = (int(catalog().constants[f"mc_state_{n}"])
+                                     for n in ("error", "hb_lost", "overload", "stopped"))
+
+
+def state(mc) -> int:
+    """`G`'s state bits (the poll dsODO sends every 10 ms)."""
+    return mc.ask_reply("G").state
+
+
+def test_g_reports_a_heartbeat_loss_while_it_lasts_and_the_stop_until_the_next_w(mc):
+    assert state(mc) == 0
+    t = stop_heartbeat(mc)
+    mc.run_ms(HEARTBEAT_LOST_MS + 2)
+    assert state(mc) == ERROR | HB_LOST | STOPPED
+    assert state(mc) == ERROR | HB_LOST | STOPPED, "`G` does not clear the status"
+    mc.mcu.heartbeat_every(MS, at=t + 20 * MS)
+    mc.run_ms(25)
+    assert state(mc) == ERROR | STOPPED, "back: the setpoint is still the stop's 0"
+    assert mc.status() == STATUS["heartbeat_lost"]
+    assert state(mc) == STOPPED
+    mc.send(cmds.SetSpeed(speed=0).packet(mc.id))
+    mc.run_ms(5)
+    assert state(mc) == 0, "a `W` (even of 0) is the supervisor's setpoint again"
+
+
+def test_g_reports_an_overload_until_the_w_that_re_arms_it_and_h_does_not(mc):
+    current(mc, LIMIT_MA + 500)
+    mc.run_ms(LIMIT_MS + 20)
+    current(mc, 0)
+    assert state(mc) == ERROR | OVERLOAD | STOPPED
+    mc.send(cmds.Halt().packet(mc.id))
+    mc.run_ms(5)
+    assert state(mc) == ERROR | OVERLOAD, "`H` clears the stop, not the trip"
+    assert mc.pin("hbridge") == "0"
+    mc.send(cmds.SetSpeed(speed=100).packet(mc.id))
+    mc.run_ms(5)
+    assert state(mc) == ERROR
+    assert mc.status() == STATUS["current_overload"]
+    assert state(mc) == 0
+
+
+def test_g_takes_the_counts_as_a_does(mc):
+    mc.mcu.encoder_segment(1234, 5 * MS)
+    mc.run_ms(10)
+    first = mc.ask_reply("G")
+    assert first.counts == 1234 and first.speed == mc.var("speed")
+    assert mc.ask_reply("A").counts == 0, "the accumulator was reset by `G`"
+
+
+def test_s_is_a_setpoint_that_never_re_arms_an_overload(mc):
+    set_no_rearm = cmds.SetSpeedNoRearm
+    mc.send(set_no_rearm(speed=-150).packet(mc.id))
+    mc.run_ms(5)
+    assert mc.var("speed_ref") == -150, "`S` is a setpoint as `W` is"
+    current(mc, LIMIT_MA + 500)
+    mc.run_ms(LIMIT_MS + 20)
+    current(mc, 0)
+    for speed in (0, 100, 300):          # what a supervisor's navigation would send
+        mc.send(set_no_rearm(speed=speed).packet(mc.id))
+        mc.run_ms(5)
+        assert mc.var("overload") == 1 and mc.pin("hbridge") == "0"
+        assert mc.var("speed_ref") == 0 and mc.var("stopped") == 1, "ignored while tripped"
+    mc.send(cmds.SetSpeed(speed=100).packet(mc.id))
+    mc.run_ms(5)
+    assert mc.var("overload") == 0 and mc.pin("hbridge") == "1", "`W` is the re-arm"
+    mc.send(set_no_rearm(speed=120).packet(mc.id))
+    mc.run_ms(5)
+    assert mc.var("speed_ref") == 120

@@ -29,6 +29,10 @@
 #define PROTO_MC_KI_DEFAULT 100
 #define PROTO_MC_KD_DEFAULT 0
 #define PROTO_MC_KVEL_DEFAULT 74634L
+#define PROTO_MC_STATE_ERROR 1u
+#define PROTO_MC_STATE_HB_LOST 2u
+#define PROTO_MC_STATE_OVERLOAD 4u
+#define PROTO_MC_STATE_STOPPED 8u
 #define PROTO_LEN_ANY (-1)
 
 /* Status codes (latched in the node's status variable until read with 'e'). */
@@ -70,6 +74,9 @@
 #define MC_SET_SPEED_CMD 'W'
 #define MC_SET_SPEED_REQ_LEN 2
 #define MC_SET_SPEED_REPLY_LEN 0
+#define MC_SET_SPEED_NO_REARM_CMD 'S'
+#define MC_SET_SPEED_NO_REARM_REQ_LEN 2
+#define MC_SET_SPEED_NO_REARM_REPLY_LEN 0
 #define MC_HALT_CMD 'H'
 #define MC_HALT_REQ_LEN 0
 #define MC_HALT_REPLY_LEN 0
@@ -91,6 +98,9 @@
 #define MC_READ_ALL_CMD 'A'
 #define MC_READ_ALL_REQ_LEN 0
 #define MC_READ_ALL_REPLY_LEN 8
+#define MC_READ_ALL_STATE_CMD 'G'
+#define MC_READ_ALL_STATE_REQ_LEN 0
+#define MC_READ_ALL_STATE_REPLY_LEN 9
 #define MC_READ_VERSION_CMD 'R'
 #define MC_READ_VERSION_REQ_LEN 0
 #define MC_READ_VERSION_REPLY_LEN PROTO_LEN_ANY
@@ -102,6 +112,7 @@
 #define MC_COMMANDS(X) \
     X(SET_ID, 'I', 1, 0) \
     X(SET_SPEED, 'W', 2, 0) \
+    X(SET_SPEED_NO_REARM, 'S', 2, 0) \
     X(HALT, 'H', 0, 0) \
     X(SET_GAINS, 'K', 6, 0) \
     X(SET_KVEL, 'L', 4, 0) \
@@ -109,10 +120,11 @@
     X(READ_SPEED, 'V', 0, 2) \
     X(READ_CURRENT, 'C', 0, 2) \
     X(READ_ALL, 'A', 0, 8) \
+    X(READ_ALL_STATE, 'G', 0, 9) \
     X(READ_VERSION, 'R', 0, PROTO_LEN_ANY) \
     X(READ_STATUS, 'e', 0, 2) \
     /* end of MC_COMMANDS */
-#define MC_COMMAND_COUNT 11
+#define MC_COMMAND_COUNT 13
 
 /* Supervisor (dsODO, dsPIC30F3013): command letters and data lengths (bytes). */
 #define SUPERVISOR_READ_MEAN_CMD 'A'

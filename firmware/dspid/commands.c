@@ -70,6 +70,11 @@ static void on_SET_SPEED(const proto_rx_t *pkt)
     control_set_speed(proto_get_i16(pkt->data));
 }
 
+static void on_SET_SPEED_NO_REARM(const proto_rx_t *pkt)
+{
+    control_set_speed_no_rearm(proto_get_i16(pkt->data));
+}
+
 static void on_HALT(const proto_rx_t *pkt)
 {
     (void)pkt;
@@ -117,6 +122,17 @@ static void on_READ_ALL(const proto_rx_t *pkt)
     proto_put_u16(data, (uint16_t)heartbeat_speed);
     proto_put_u16(data + 2, (uint16_t)control.current.ma);
     proto_put_u32(data + 4, (uint32_t)heartbeat_take_counts());
+    reply(pkt, data, sizeof data);
+}
+
+/* The supervisor's poll: A's fields, then the state bits (the status stays latched). */
+static void on_READ_ALL_STATE(const proto_rx_t *pkt)
+{
+    uint8_t data[MC_READ_ALL_STATE_REPLY_LEN];
+    proto_put_u16(data, (uint16_t)heartbeat_speed);
+    proto_put_u16(data + 2, (uint16_t)control.current.ma);
+    proto_put_u32(data + 4, (uint32_t)heartbeat_take_counts());
+    data[8] = control_state();
     reply(pkt, data, sizeof data);
 }
 

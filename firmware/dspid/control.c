@@ -32,6 +32,7 @@ void control_init(void)
     control.enabled = 0;
     control.heartbeat_lost = 0;
     control.heartbeat_missed = 0;
+    control.stopped = 0;
     ramp_init(&control.ramp);
     pid_init(&control.pid, PID_ROUND_CONVERGENT);
     current_init(&control.current);
@@ -78,6 +79,7 @@ static void control_guard(void)
         control.heartbeat_lost = 1;
         control.heartbeat_missed++;
         motor_stop();
+        control.stopped = 1;
         proto_status_set(&mc_status, ST_HEARTBEAT_LOST);
     } else if (!lost && control.heartbeat_lost) {
         control.heartbeat_lost = 0;
@@ -87,6 +89,7 @@ static void control_guard(void)
     }
     if (current_tick_1ms(&control.current)) {
         motor_stop();
+        control.stopped = 1;
         proto_status_set(&mc_status, ST_CURRENT_OVERLOAD);
     }
 }
@@ -121,7 +124,16 @@ void control_set_speed(int16_t mm_s)
         }
     }
     control.speed_ref_mm_s = mm_s;
+    control.stopped = 0;
     ramp_set_target(&control.ramp, speed_mm_s_to_q15(mm_s));
+}
+
+void control_set_speed_no_rearm(int16_t mm_s)
+{
+    if (control.current.overload) {
+        return;                  /* tripped: only a deliberate 'W' restarts it */
+    }
+    control_set_speed(mm_s);
 }
 
 void control_halt(void)
@@ -131,6 +143,25 @@ void control_halt(void)
     pwm_neutral();
     control.speed_ref_mm_s = 0;
     control.ramp_ref_mm_s = 0;
+    control.stopped = 0;          /* 0 is now what the supervisor asked for */
+}
+
+uint8_t control_state(void)
+{
+    uint8_t s = 0;
+    if (mc_status.code != ST_OK) {
+        s |= PROTO_MC_STATE_ERROR;
+    }
+    if (control.heartbeat_lost) {
+        s |= PROTO_MC_STATE_HB_LOST;
+    }
+    if (control.current.overload) {
+        s |= PROTO_MC_STATE_OVERLOAD;
+    }
+    if (control.stopped) {
+        s |= PROTO_MC_STATE_STOPPED;
+    }
+    return s;
 }
 
 void control_set_gains(int16_t kp_k10000, int16_t ki_k10000, int16_t kd_k10000)

@@ -10,7 +10,10 @@
  * motor still at setpoint 0: the supervisor has to send a new 'W', since whatever it last
  * asked for is stale by then.
  * Overload (current.h): stop, latch ST_CURRENT_OVERLOAD; the bridge stays off until the next
- * 'W' re-arms it.
+ * 'W' re-arms it ('S', the same setpoint without the re-arm, is ignored meanwhile).
+ * Either stop sets `stopped` (the speed reference is 0, whatever the supervisor last sent)
+ * until the next 'W', 'S' or 'H'; the supervisor's poll `G` reports it with the other state bits
+ * (control_state()), so it knows when to send its setpoint again.
  */
 #ifndef CONTROL_H
 #define CONTROL_H
@@ -41,6 +44,7 @@ typedef struct {
     volatile uint8_t enabled;     /* left start-up (CN5 seen asserted) */
     uint8_t heartbeat_lost;
     uint16_t heartbeat_missed;    /* how many times the heartbeat was lost */
+    uint8_t stopped;              /* a safety stop since the last 'W' / 'H' */
     int16_t speed_ref_mm_s;       /* the 'W' setpoint */
     int16_t ramp_ref_mm_s;        /* the ramp's reference, what the PID follows */
     q15_t kp, ki, kd;             /* the gains in Q15 */
@@ -58,8 +62,13 @@ void control_enable(void);
 /* Everything the main loop owes the interrupt flags (heartbeat, timebase, ADC). */
 void control_service(void);
 
+/* The state bits of the `G` reply (PROTO_MC_STATE_*). */
+uint8_t control_state(void);
+
 /* Command hooks. */
 void control_set_speed(int16_t mm_s);
+/* 'S': as 'W', but ignored while an overload is latched (it never re-arms the guard). */
+void control_set_speed_no_rearm(int16_t mm_s);
 void control_halt(void);
 void control_set_gains(int16_t kp_k10000, int16_t ki_k10000, int16_t kd_k10000);
 

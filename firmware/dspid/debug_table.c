@@ -24,6 +24,7 @@ const debug_var_t debug_vars[] = {
     {"hb_ms", &heartbeat_ms, DBG_U8},
     {"pid_out", &control.pid.out, DBG_I16},
     {"overload", &control.current.overload, DBG_U8},
+    {"stopped", &control.stopped, DBG_U8},
     {"kvel", &heartbeat_meter.kvel, DBG_I32},
     {"kp", &control.kp, DBG_I16},
     {"ki", &control.ki, DBG_I16},

@@ -224,7 +224,7 @@ static int has_reply(uint8_t cmd)
 
 static void run_command(mcemu_t *m, uint64_t t, const proto_rx_t *pkt)
 {
-    uint8_t d[MC_READ_ALL_REPLY_LEN];
+    uint8_t d[MC_READ_ALL_STATE_REPLY_LEN];
     if (m->drop_next && has_reply(pkt->cmd)) {
         /* A dropped reply is a request the controller never acted on: nothing is read or
          * reset (`A`'s counts stay for the next poll, as dsODO assumes of a timeout). */
@@ -239,15 +239,18 @@ static void run_command(mcemu_t *m, uint64_t t, const proto_rx_t *pkt)
         if (m->level[MCEMU_IN_CS] && id_assignable(pkt->data[0]))
             m->id = pkt->data[0];
         break;
-    case MC_SET_SPEED_CMD: {
+    case MC_SET_SPEED_CMD:
+    case MC_SET_SPEED_NO_REARM_CMD: { /* no overload here: `S` is `W` */
         int v = proto_get_i16(pkt->data);
         v = v > SPEED_LIMIT_MM_S ? SPEED_LIMIT_MM_S : v < -SPEED_LIMIT_MM_S ? -SPEED_LIMIT_MM_S : v;
         m->target_mm_s = v;
+        m->stopped = 0;
         break;
     }
     case MC_HALT_CMD:
         m->target_mm_s = 0.0;
         m->speed_mm_s = 0.0;
+        m->stopped = 0;
         break;
     case MC_SET_GAINS_CMD:
         m->kp = proto_get_i16(pkt->data);
@@ -277,6 +280,15 @@ static void run_command(mcemu_t *m, uint64_t t, const proto_rx_t *pkt)
         proto_put_u16(d + 2, (uint16_t)current_ma(m));
         proto_put_u32(d + 4, (uint32_t)take_counts(m));
         reply(m, t, pkt->cmd, d, MC_READ_ALL_REPLY_LEN);
+        break;
+    case MC_READ_ALL_STATE_CMD:
+        proto_put_u16(d, (uint16_t)round_i16(m->sampled_mm_s));
+        proto_put_u16(d + 2, (uint16_t)current_ma(m));
+        proto_put_u32(d + 4, (uint32_t)take_counts(m));
+        d[8] = (uint8_t)((m->status != ST_OK ? PROTO_MC_STATE_ERROR : 0u) |
+                         (m->hb_lost ? PROTO_MC_STATE_HB_LOST : 0u) |
+                         (m->stopped ? PROTO_MC_STATE_STOPPED : 0u));
+        reply(m, t, pkt->cmd, d, MC_READ_ALL_STATE_REPLY_LEN);
         break;
     case MC_READ_VERSION_CMD:
         reply(m, t, pkt->cmd, (const uint8_t *)VERSION, (uint8_t)(sizeof VERSION - 1u));
@@ -359,6 +371,7 @@ static void on_window(mcemu_t *m, uint64_t t)
         t - m->last_hb >= (uint64_t)m->p.hb_lost_ms * MCEMU_WINDOW_NS) {
         m->hb_lost = 1;
         m->hb_missed++;
+        m->stopped = 1;
         m->target_mm_s = 0.0;
         m->speed_mm_s = 0.0;
         latch(m, ST_HEARTBEAT_LOST);

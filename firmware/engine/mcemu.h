@@ -13,7 +13,7 @@
  *   - the ID: PROTO_STARTUP_ID ('9') at power-on, `I` honoured only while the chip select is
  *     high and only for an ID of PROTO_ASSIGNABLE_IDS; commands run only after the first chip
  *     select (dsPID waits for CN5 before it enables its command table);
- *   - replies `@ id cmd len data chk` to P V C A R e (its own ID, the request's command, also
+ *   - replies `@ id cmd len data chk` to P V C A G R e (its own ID, the request's command, also
  *     for broadcast requests), queued until the TX enable is high, then sent back to back at
  *     the bus's rate; the TX pin drives the return wire exactly while the TX enable is high
  *     (after the enable), so two emulators enabled at once are contention as on the board;
@@ -24,7 +24,10 @@
  *     for the window (perfect tracking: no motor, no PID lag); `H` zeroes setpoint and
  *     reference at once, so the wheel stands from the next window start;
  *   - the heartbeat watchdog: no rising edge for hb_lost_ms (5) stops the wheel, latches -40
- *     and counts the event; the next rising edge recovers (the setpoint stays 0).
+ *     and counts the event; the next rising edge recovers (the setpoint stays 0);
+ *   - `S` as `W` (the model has no overload to keep latched);
+ *   - `G`'s state bits as dsPID sets them: a status latched, the heartbeat lost now, stopped
+ *     by the watchdog since the last `W`, `S` or `H` (no overload: the model has no current limit).
  *
  * What the test controls (mcemu_ctl): a delay added to every reply, the next N requests
  * that have a reply dropped (not acted on, nothing sent: the supervisor sees a timeout and
@@ -146,6 +149,7 @@ typedef struct mcemu {
     int32_t counts;            /* the accumulator since the last `A` / `P` */
     uint64_t last_hb;          /* the last heartbeat rising edge */
     uint8_t hb_lost;
+    uint8_t stopped;           /* the watchdog stopped the wheel since the last `W`/`S`/`H` */
     uint16_t hb_missed;
 
     /* Test hooks. */
