@@ -168,12 +168,12 @@ def test_telemetry_both_ways_is_decoded_into_supervisor_packets(capture):
 
 def test_the_motor_bus_is_decoded_as_on_the_rig(capture):
     _, msgs, _ = capture
-    polls = on(msgs, "/bus/uart1/request/read_all")
-    replies = on(msgs, "/bus/uart1/reply/read_all")
+    polls = on(msgs, "/bus/uart1/request/read_all_state")
+    replies = on(msgs, "/bus/uart1/reply/read_all_state")
     assert len(polls) > 3000  # the broadcast poll every 10 ms
     assert {r[3]["id"] for r in replies} == {"1", "2"}  # both controllers answer
     assert len(on(msgs, "/bus/uart1/request/set_id")) == 2
-    assert on(msgs, "/bus/uart1/request/set_speed")
+    assert on(msgs, "/bus/uart1/request/set_speed_no_rearm")  # dsODO's setpoints
 
 
 def test_pins_of_all_three_nodes(capture):

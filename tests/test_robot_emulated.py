@@ -22,6 +22,8 @@ from hil.report import Limits
 from hil.robot.driver import MOTORS_RUN, RobotDriver, RobotError
 from protocol import BAUD, HEARTBEAT_LOST_MS
 
+HEARTBEAT_LOST = -40
+
 LIMITS = Limits.load()["robot"]
 BENCH = "robot_emulated"
 MS = 1_000_000
@@ -130,6 +132,25 @@ def test_the_heartbeat_reaches_both_emulators(robot):
     for name in ("mc1", "mc2"):
         s = robot.session.emulator(name).state()
         assert not s.hb_lost and s.hb_missed == 0
+
+
+def test_a_heartbeat_gap_stops_the_emulated_wheels_and_dsodo_sends_the_setpoints_again(robot):
+    """The emulators' heartbeat watchdog and their `G` state bits (stopped, status latched):
+    after 8 ms without dsODO's TMR1 both wheels stand with setpoint 0; dsODO reads -40 from
+    each (`e`, which clears it) and sends both setpoints again within 25 ms of the heartbeat's
+    return (docs/dsodo.md "Supervising the controllers")."""
+    robot.send("run_free", speed=200)
+    robot.run_ms(500)
+    emus = [robot.session.emulator(n) for n in ("mc1", "mc2")]
+    t1 = robot.now_ns + 9 * MS
+    robot.odo.hold_irq("T1", robot.now_ns + MS, t1)
+    robot.run_ms(10)
+    assert [(e.state().hb_missed, e.state().target_mm_s) for e in emus] == [(1, 0.0), (1, 0.0)]
+    assert until_status(robot, HEARTBEAT_LOST), "dsODO reports the controllers' -40"
+    robot.run_ms(25 - (robot.now_ns - t1) / MS)
+    assert [e.state().target_mm_s for e in emus] == [200.0, 200.0], "the setpoints went again"
+    assert [e.state().status for e in emus] == [0, 0], "dsODO read the controllers' status"
+    assert robot.status() == HEARTBEAT_LOST
 
 
 # ------------------------------------------------------------------ faults the test injects

@@ -2,7 +2,7 @@
 robot.toml) and on one dsPID alone, in virtual time (docs/dsodo.md "Timing", docs/dspid.md
 "Timing"):
 
-* dsODO polls both motor controllers with `A` every 10 ms;
+* dsODO polls both motor controllers every 10 ms (`G`, the seed's `A` and the controller's state);
 * dsPID runs its speed loop (ramp, PID, PWM duty) once per supervisor heartbeat, 1 ms, on the
   heartbeat's edge and not on a clock of its own;
 * dsODO runs its angle PID every 10 ms and, in modes B and C, its distance PID every 50 ms;
@@ -41,6 +41,8 @@ BROADCAST_ID = str(catalog().constants["broadcast_id"])
 MC_IDS = {"mc1": "1", "mc2": "2"}  # the IDs dsODO assigns (docs/dsodo.md "Bring-up")
 
 # The contracts (the seed's numbers).
+POLL = cmds.ReadAllState.COMMAND.cmd  # dsODO's poll, `G`
+SETPOINT = cmds.SetSpeedNoRearm.COMMAND.cmd  # dsODO's wheel setpoints, `S` (never re-arm a trip)
 POLL_MS = 10
 SPEED_LOOP_MS = 1
 ANGLE_PID_MS = 10
@@ -124,7 +126,8 @@ def assert_periodic(times: list[int], period_ns: float, tol_ns: float, what: str
 
 def test_dsodo_polls_each_controller_every_10_ms(robot, bus):
     """The seed: "Every 10 ms, an All_Parameters_Ask function (speed, position, and current)
-    is enabled". One broadcast `A` per poll, which both controllers answer.
+    is enabled". One broadcast poll per period, `G` (the seed's `A` with the controller's state
+    bits, docs/dsodo.md "Supervising the controllers"), which both controllers answer.
 
     Tolerance: one byte time (173.6 us at 57 600 baud) on each interval. The poll is queued at
     the 1 ms tick (TMR1, 29 491 Tcy = 999 993.2 ns) and its first byte starts when the main
@@ -134,25 +137,25 @@ def test_dsodo_polls_each_controller_every_10_ms(robot, bus):
     and its TX enable (measured within +-7 us). A poll period of 9 or 11 ms is off by 1 ms
     on every interval; over the 1.2 s measured the mean period is exact to 1.5 us."""
     robot.send("set_telemetry", mode=2)      # the supervisor busy meanwhile: telemetry ...
-    robot.send("goto_xy", x=600, y=300)      # ... and setpoints (`W`) on the same bus
+    robot.send("goto_xy", x=600, y=300)      # ... and setpoints (`S`) on the same bus
     robot.run_ms(100)
     since = robot.now_ns
     robot.run_ms(1200)
-    polls = bus.packets("odo", "A", since)[:-1]  # the last may be unanswered yet
+    polls = bus.packets("odo", POLL, since)[:-1]  # the last may be unanswered yet
     period, tol = POLL_MS * TICK_NS, BYTE_NS
     assert len(polls) >= 100
     for mc, mc_id in MC_IDS.items():
         heard = [p for p in polls if p.id in (BROADCAST_ID, mc_id)]
         assert heard == polls, f"{mc} is not addressed by every poll"
-        assert_periodic([p.start_ns for p in heard], period, tol, f"`A` requests to {mc}")
-        replies = bus.packets(mc, "A", since)
+        assert_periodic([p.start_ns for p in heard], period, tol, f"`{POLL}` requests to {mc}")
+        replies = bus.packets(mc, POLL, since)
         for req, nxt in zip(polls, polls[1:] + [None], strict=False):
             answered = [r for r in replies if r.start_ns > req.done_ns
                         and (nxt is None or r.start_ns < nxt.start_ns)]
             assert len(answered) == 1, (
                 f"{mc} answered the poll at {req.start_ns} ns {len(answered)} times")
         assert_periodic([r.start_ns for r in replies[:len(polls)]], period, tol,
-                        f"{mc}'s `A` replies")
+                        f"{mc}'s `{POLL}` replies")
     assert robot.odo.read_var("poll_overruns") == 0
 
 
@@ -237,13 +240,13 @@ def test_dspid_runs_its_speed_loop_on_the_heartbeat_edge_not_on_its_own_clock():
 
 @dataclass(frozen=True)
 class Cycle:
-    """One poll cycle: its `A` request, and the wheel setpoints in force after it (the `W`
+    """One poll cycle: its poll request, and the wheel setpoints in force after it (the `S`
     packets dsODO sent before the next poll; a setpoint is sent only when it changed)."""
 
     poll_ns: int
     right: int
     left: int
-    w_ns: tuple[int, ...]  # start of each `W` of this cycle
+    w_ns: tuple[int, ...]  # start of each setpoint (`S`) of this cycle
 
     @property
     def vel_des(self) -> int:
@@ -258,14 +261,14 @@ class Cycle:
 
 def cycles(bus: MotorBus) -> list[Cycle]:
     """Every complete poll cycle since the recording started."""
-    polls = bus.packets("odo", "A")
-    setpoints = bus.packets("odo", "W")
+    polls = bus.packets("odo", POLL)
+    setpoints = bus.packets("odo", SETPOINT)
     sp = {"1": 0, "2": 0}
     got = []
     for poll, nxt in zip(polls, polls[1:], strict=False):
         ws = [w for w in setpoints if poll.start_ns < w.start_ns < nxt.start_ns]
         twice = [i for i, n in Counter(w.id for w in ws).items() if n > 1]
-        assert not twice, f"two `W` to controller {twice} in the cycle at {poll.start_ns} ns"
+        assert not twice, f"two setpoints to controller {twice} in the cycle at {poll.start_ns} ns"
         for w in ws:
             sp[w.id] = int.from_bytes(w.data, "big", signed=True)
         got.append(Cycle(poll.start_ns, sp[MC_IDS["mc1"]], sp[MC_IDS["mc2"]],
@@ -285,7 +288,7 @@ def poll_periods(t0: int, t1: int) -> float:
 def test_dsodo_runs_the_angle_pid_every_10_ms(robot, bus):
     """A pivot to 90 degrees from a standstill (mode A, VelDes 0): the heading error shrinks
     as the robot turns, and each run of the angle PID sends new wheel setpoints (V_R = dV,
-    V_L = -dV). They change in every poll cycle for a run of at least 20 cycles, their `W`
+    V_L = -dV). They change in every poll cycle for a run of at least 20 cycles, their `S`
     packets 10 ms apart (tolerance one byte time, as for the poll), and never twice in one
     cycle. An angle PID every 20 ms changes them in every other cycle at most."""
     since = robot.now_ns
@@ -307,7 +310,7 @@ def test_dsodo_runs_the_angle_pid_every_10_ms(robot, bus):
                              f"consecutive poll cycles; the first changes at polls "
                              f"{[round(poll_periods(since, c.poll_ns)) for c in turning[:20]]}")
     assert_periodic([c.w_ns[0] for c in best], ANGLE_PID_MS * TICK_NS, BYTE_NS,
-                    "`W` setpoints of the angle PID")
+                    "`S` setpoints of the angle PID")
 
 
 @pytest.mark.parametrize("command,fields", [
@@ -376,7 +379,7 @@ def test_dspid_led1_is_steady_until_the_enable_then_blinks_200_ms_on_800_ms_off(
 
 def test_dsodo_led1_is_steady_during_bring_up_then_blinks_200_ms_on_800_ms_off(robot, bus):
     robot.run_ms(2500)
-    polls = bus.packets("odo", "A")
+    polls = bus.packets("odo", POLL)
     assert polls, "the controllers were never polled"
     run = polls[0].start_ns                   # the first poll: both controllers verified
     edges = led1_edges(robot.odo, 1)

@@ -117,10 +117,13 @@ static void on_SET_TELEMETRY(const proto_rx_t *pkt)
 
 /* ------------------------------------------------------------------ navigation */
 
-/* A manual navigation command takes over from a running sequence. */
+/* A manual navigation command takes over from a running sequence. It is also the deliberate
+ * re-arm of a controller whose overload tripped (docs/dsodo.md "Supervising the controllers"):
+ * its next setpoint goes with a `W`, which re-arms its guard. */
 static void manual(void)
 {
     not_a_star();
+    motors_rearm();
     if (robot_seq.state == SEQ_RUNNING || robot_seq.state == SEQ_BLOCKED) {
         seq_abort(&robot_seq, &robot_nav);
     }
@@ -262,6 +265,7 @@ static void on_START_SEQUENCE(const proto_rx_t *pkt)
 {
     (void)pkt;
     not_a_star();
+    motors_rearm();              /* as a manual command: the operator's deliberate start */
     seq_start(&robot_seq, &robot_nav, &robot_odo, timebase_uptime_ms);
 }
 

@@ -42,6 +42,14 @@ const debug_var_t debug_vars[] = {
     {"i2c_overflows", &i2c_overflows, DBG_U16},
     {"idle", &idle_percent, DBG_U8},
     {"uptime_ms", &timebase_uptime_ms, DBG_U32},
+    {"mc1_state", &motors[MC_RIGHT].sup.state, DBG_U8},
+    {"mc2_state", &motors[MC_LEFT].sup.state, DBG_U8},
+    {"mc1_sup", &motors[MC_RIGHT].sup.flags, DBG_U8},
+    {"mc2_sup", &motors[MC_LEFT].sup.flags, DBG_U8},
+    {"mc1_stops", &motors[MC_RIGHT].sup.stops, DBG_U16},
+    {"mc2_stops", &motors[MC_LEFT].sup.stops, DBG_U16},
+    {"mc1_trips", &motors[MC_RIGHT].sup.trips, DBG_U16},
+    {"mc2_trips", &motors[MC_LEFT].sup.trips, DBG_U16},
 };
 
 const uint8_t debug_var_count = (uint8_t)(sizeof debug_vars / sizeof debug_vars[0]);

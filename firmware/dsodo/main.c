@@ -19,7 +19,8 @@
 static uint16_t led_phase_ms;
 
 /* LED1: steady while the controllers are brought up, then 200 ms on / 800 ms off; LED2: the
- * latched status is an error, or the bring-up failed. */
+ * latched status is an error, the bring-up failed, or a controller is tripped or without its
+ * heartbeat now (on after `e` has cleared the status). */
 static void leds_tick(void)
 {
     if (motors_state != MOTORS_RUN) {
@@ -37,7 +38,7 @@ static void leds_status(void)
     /* written only on a change (a shadow copy, not a read of LATx): the main loop passes here
      * after every interrupt */
     static uint8_t shown = 0xFF;
-    uint8_t on = (odo_status.code < 0 || motors_state == MOTORS_FAILED) ? 1 : 0;
+    uint8_t on = (odo_status.code < 0 || motors_state == MOTORS_FAILED || motors_fault()) ? 1 : 0;
     if (shown != on) {
         shown = on;
         LED2_ERROR = on;
@@ -97,6 +98,9 @@ int main(void)
             motor_t *l = &motors[MC_LEFT];
             robot_cycle(timebase_uptime_ms, r->fresh ? r->counts : 0, l->fresh ? l->counts : 0,
                         (uint8_t)OBSTACLE_PIN);
+            if (motors_take_stop()) {
+                robot_stop();    /* a controller tripped: no navigation on one wheel */
+            }
             motors_set_speeds(robot_nav.vel_r, robot_nav.vel_l);
         }
         telemetry_poll();

@@ -1,8 +1,9 @@
 /*
- * The two motor controllers as dsODO sees them (docs/dsodo.md "Bring-up" and "The poll
- * cycle"): bring-up (chip select, ID assignment from '9', verification with `R`), then every
- * 10 ms the `A` poll of both (speed, current, encoder counts since the last read) and the
- * wheel speed setpoints the navigation computed.
+ * The two motor controllers as dsODO sees them (docs/dsodo.md "Bring-up", "The poll cycle"
+ * and "Supervising the controllers"): bring-up (chip select, ID assignment from '9',
+ * verification with `R`), then every 10 ms the `G` poll of both (speed, current, encoder
+ * counts since the last read, and the controller's state bits, which supervise.c judges), and
+ * the wheel speed setpoints the navigation computed.
  */
 #ifndef MOTORS_H
 #define MOTORS_H
@@ -10,6 +11,7 @@
 #include <stdint.h>
 
 #include "board.h"
+#include "supervise.h"
 
 #define MOTORS_BOOT_MS 100u       /* the controllers' own start-up before the first select */
 #define MOTORS_SELECT_MS 2u       /* chip select held around the `I` packet */
@@ -33,9 +35,10 @@ typedef struct {
     int32_t counts;         /* encoder counts of the last `A` reply (since the previous one) */
     uint8_t fresh;          /* an `A` reply of this cycle is in */
     int16_t setpoint;       /* mm/s the navigation wants */
-    int16_t sent;           /* mm/s last sent with `W` */
+    int16_t sent;           /* mm/s last sent (`S`, or `W` to re-arm) */
     uint8_t sent_valid;
     uint16_t timeouts;
+    sup_t sup;              /* what its poll replies said of its safety stops */
 } motor_t;
 
 extern motor_t motors[MC_COUNT];
@@ -47,8 +50,17 @@ void motors_init(void);
 void motors_tick(uint16_t now_ms);
 /* 1 once per poll cycle when both `A` replies are in (counts then in motors[].counts). */
 uint8_t motors_cycle_ready(void);
-/* Wheel setpoints (mm/s); a `W` goes to a controller only when its setpoint changed. */
+/* Wheel setpoints (mm/s); one goes to a controller (`S`, which never re-arms an overload trip)
+ * when its setpoint changed or its own safety stop cleared it - never to a tripped controller,
+ * and only 0 while one is tripped or has lost its heartbeat (supervise.h). */
 void motors_set_speeds(int16_t right, int16_t left);
+/* 1 once after a controller tripped: the main loop stops the navigation. */
+uint8_t motors_take_stop(void);
+/* A controller is tripped or without heartbeat now (LED2). */
+uint8_t motors_fault(void);
+/* The deliberate re-arm of tripped controllers (a navigation command of the main board): each
+ * gets its next setpoint with `W`, which re-arms its overload guard. */
+void motors_rearm(void);
 /* Forward a command to both controllers at once (broadcast ID), e.g. `K` or `L`. */
 uint8_t motors_broadcast(uint8_t cmd, const uint8_t *data, uint8_t n);
 

@@ -58,6 +58,14 @@ void robot_init(void)
     (void)map_visit(&robot_map, 0, 0);
 }
 
+void robot_stop(void)
+{
+    if (robot_seq.state == SEQ_RUNNING || robot_seq.state == SEQ_BLOCKED) {
+        seq_abort(&robot_seq, &robot_nav);
+    }
+    nav_stop(&robot_nav);
+}
+
 /* The sensor looks ahead: its obstacle goes on the map that far in front of the robot. */
 static void mark_obstacle(void)
 {

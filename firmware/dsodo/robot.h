@@ -30,6 +30,8 @@ extern int16_t robot_x_mm, robot_y_mm, robot_theta_d10; /* the pose, rounded, fo
 void robot_init(void);
 /* One navigation cycle with the counts of both wheels since the previous one. */
 void robot_cycle(uint32_t now_ms, int32_t counts_r, int32_t counts_l, uint8_t obstacle);
+/* Stop: the sequencer aborted, the navigation in mode STOP (wheel setpoints 0 at once). */
+void robot_stop(void);
 /* Load new odometry constants (the `M` command's units). */
 void robot_set_geometry(int32_t axle_um, int32_t ksp_r_e9, int32_t ksp_l_e9);
 

@@ -7,7 +7,7 @@
 CPPFLAGS_dsodo := -Idsodo -Icommon -Ivmcu/include -D__dsPIC30F3013__ -Dmain=vmcu_firmware_main
 
 # Pure logic: no register access, unit-tested on the host.
-DSODO_LOGIC := odometry fieldmap nav sequencer tx_ring
+DSODO_LOGIC := odometry fieldmap nav sequencer tx_ring supervise
 DSODO_LOGIC_OBJS := $(DSODO_LOGIC:%=$(BUILD)/obj/dsodo/%.o)
 
 DSODO_TEST_SRCS := $(wildcard dsodo/tests/*.c)

@@ -63,7 +63,15 @@
     X(test_seq_wait_keeps_its_remaining_time)                            \
     X(test_seq_obstacle_is_ignored_unless_running)                       \
     X(test_seq_abort_stops_and_idles)                                    \
-    X(test_seq_square_path_closes_within_20_mm)
+    X(test_seq_square_path_closes_within_20_mm)                          \
+    X(test_sup_a_clean_reply_asks_for_nothing)                           \
+    X(test_sup_a_latched_status_is_read_with_e)                          \
+    X(test_sup_a_heartbeat_stop_resends_the_setpoint_once)               \
+    X(test_sup_a_lost_heartbeat_holds_and_pauses_until_it_is_back)       \
+    X(test_sup_an_overload_trips_halts_and_stops_the_robot_once)         \
+    X(test_sup_navigation_never_re_arms_a_trip)                          \
+    X(test_sup_the_re_arm_sends_one_w_and_ignores_the_old_trip_until_then) \
+    X(test_sup_minus_30_read_with_e_is_a_trip_a_w_re_armed_unseen)
 
 #define DSODO_DECLARE_TEST(name) void name(void);
 DSODO_TEST_CASES(DSODO_DECLARE_TEST)

@@ -1,0 +1,93 @@
+#include "supervise.h"
+
+void sup_init(sup_t *s)
+{
+    s->flags = 0;
+    s->state = 0;
+    s->stops = 0;
+    s->trips = 0;
+}
+
+static uint8_t trip(sup_t *s, int16_t *report)
+{
+    s->flags = (uint8_t)((s->flags & (uint8_t)~(SUP_HOLD | SUP_RESEND)) | SUP_TRIPPED);
+    s->trips++;
+    *report = ST_CURRENT_OVERLOAD;
+    return (uint8_t)(SUP_DO_HALT | SUP_DO_STOP_ROBOT);
+}
+
+uint8_t sup_on_state(sup_t *s, uint8_t state, int16_t *report)
+{
+    uint8_t act = 0;
+
+    *report = ST_OK;
+    s->state = state;
+    if (state & PROTO_MC_STATE_ERROR) {
+        act |= SUP_DO_READ_STATUS;
+    }
+    if (s->flags & SUP_REARMING) {
+        return act;              /* the re-arming `W` has not reached it: the old trip */
+    }
+    if (s->flags & SUP_TRIPPED) {
+        return act;              /* stays stopped, whatever else it says, until re-armed */
+    }
+    if (state & PROTO_MC_STATE_OVERLOAD) {
+        return (uint8_t)(act | trip(s, report));
+    }
+    if (state & (PROTO_MC_STATE_STOPPED | PROTO_MC_STATE_HB_LOST)) {
+        if (!(s->flags & SUP_RESEND)) {
+            s->stops++;          /* one event, however many polls it lasts */
+            *report = ST_HEARTBEAT_LOST;
+        }
+        s->flags |= SUP_RESEND;
+    }
+    if (state & PROTO_MC_STATE_HB_LOST) {
+        s->flags |= SUP_HOLD;
+        *report = ST_HEARTBEAT_LOST; /* a level: reported while it lasts */
+    } else {
+        s->flags &= (uint8_t)~SUP_HOLD;
+    }
+    return act;
+}
+
+uint8_t sup_on_status(sup_t *s, int16_t code)
+{
+    int16_t report;
+    if (code == ST_CURRENT_OVERLOAD && !(s->flags & (SUP_TRIPPED | SUP_REARMING))) {
+        /* the overload bit was already clear: a `W` re-armed the trip before dsODO saw it */
+        return trip(s, &report);
+    }
+    return 0;
+}
+
+uint8_t sup_may_send(const sup_t *s)
+{
+    return (uint8_t)((s->flags & (SUP_TRIPPED | SUP_HOLD)) == 0);
+}
+
+uint8_t sup_must_send(const sup_t *s)
+{
+    return (uint8_t)((s->flags & (SUP_RESEND | SUP_REARMING)) != 0);
+}
+
+uint8_t sup_rearming(const sup_t *s)
+{
+    return (uint8_t)((s->flags & SUP_REARMING) != 0);
+}
+
+void sup_sent(sup_t *s)
+{
+    s->flags &= (uint8_t)~(SUP_RESEND | SUP_REARMING);
+}
+
+uint8_t sup_pausing(const sup_t *s)
+{
+    return (uint8_t)((s->flags & (SUP_TRIPPED | SUP_HOLD)) != 0);
+}
+
+void sup_rearm(sup_t *s)
+{
+    if (s->flags & SUP_TRIPPED) {
+        s->flags = (uint8_t)((s->flags & (uint8_t)~SUP_TRIPPED) | SUP_REARMING);
+    }
+}
