@@ -1,12 +1,15 @@
 """dsODO supervising its motor controllers, on the whole robot (fixtures/benches/robot.toml) in
-virtual time (docs/dsodo.md "Supervising the controllers"):
+virtual time (docs/dsodo.md "Supervising the controllers", "Watchdog"):
 
 * a heartbeat gap of 8 ms (dsODO's TMR1 interrupt held) stops both controllers (-40, speed
   reference 0); dsODO sees their `stopped` bit in the next poll and sends the setpoints again,
   so the robot drives on within RECOVERY_MS of the heartbeat's return, and reports -40;
 * an over-current trip of one controller is reported within one poll period and its reply
   (TRIP_REPORT_MS) and stops the robot; dsODO's setpoints (`S`) never re-arm it, and the one
-  `W` that does goes when a navigation command of the main board re-arms it.
+  `W` that does goes when a navigation command of the main board re-arms it;
+* a main loop that hangs with its interrupts running (2 s of hold_main) ends in a watchdog
+  reset within the watchdog's period and one tick, and the robot stops; legitimate main-loop
+  work meanwhile keeps the watchdog far from its period.
 """
 
 from __future__ import annotations
@@ -17,12 +20,13 @@ import pytest
 
 from hil.engine import link
 from hil.engine.bench import Bench
-from hil.robot.driver import RobotDriver
+from hil.robot.driver import MOTORS_RUN, RobotDriver
 from protocol import BYTE_NS, Decoder, PacketEvent
 from protocol.nodes import mc as cmds
 
 MS = 1_000_000
 POLL_MS = 10
+WATCHDOG_MS = 32            # firmware/dsodo/config_bits.c: 2 ms x 8 x 2
 HEARTBEAT_LOST = -40
 CURRENT_OVERLOAD = -30
 SET_SPEED = cmds.SetSpeed.COMMAND.cmd            # `W`: re-arms an overload trip
@@ -169,3 +173,58 @@ def test_an_overload_is_reported_within_a_poll_and_navigation_never_re_arms_it(p
         assert mc2.read_var("overload") == 0 and mc2.pins.get("hbridge") == "1"
         assert mc2.read_var("speed_ref") > 0 and mc1.read_var("speed_ref") > 0
         assert robot.odo.pins.get("led2") == "0"
+
+
+# ------------------------------------------------------------------ the watchdog
+
+
+def test_a_hung_main_loop_ends_in_a_watchdog_reset_and_the_robot_stops():
+    with RobotDriver.start("robot") as robot:
+        robot.wait_ready()
+        both = mcs(robot)
+        robot.send("run_free", speed=300)
+        robot.run_ms(1000)
+        missed = [mc.read_var("hb_missed") for mc in both]
+        t0 = robot.now_ns
+        robot.odo.hold_main(t0, t0 + 2000 * MS)   # interrupts run, the main loop does not
+        robot.run_ms(WATCHDOG_MS + 5)
+        resets = robot.odo.resets
+        assert resets, "no watchdog reset"
+        after = (resets[0].t_ns - t0) / MS
+        print(f"watchdog reset {after:.2f} ms after the main loop hung")
+        assert resets[0].cause == "wdt"
+        # the last clear came at most one tick after the hang began (a pass under way ends)
+        assert WATCHDOG_MS - 1 <= after <= WATCHDOG_MS + 1 + 0.5
+        robot.run_ms(20)                           # the quiet heartbeat after the reset
+        assert [mc.read_var("hb_missed") for mc in both] == [m + 1 for m in missed], \
+            "the controllers missed the heartbeat after the reset"
+        assert [mc.read_var("speed_ref") for mc in both] == [0, 0], "both controllers stopped"
+        robot.run_ms(2500)
+        x = robot.truth()[0]
+        robot.run_ms(500)
+        assert abs(robot.truth()[0] - x) < 2, "the robot stands"
+        assert len(robot.odo.resets) == 1, "one reset: the main loop runs again"
+        assert robot.odo.read_var("motors_state") == MOTORS_RUN
+        assert [mc.read_var("speed_ref") for mc in both] == [0, 0]
+        assert robot.status() == HEARTBEAT_LOST, "dsODO learnt that its controllers stopped"
+
+
+def test_busy_main_loop_work_stays_far_from_the_watchdog_period():
+    """The heaviest legitimate main-loop passes: a pivot, mode B, telemetry streaming, all 50
+    map rows and 32 sequencer steps sent back to back; the watchdog is cleared at least every few
+    ticks and never expires."""
+    with RobotDriver.start("robot") as robot:
+        robot.wait_ready()
+        robot.send("set_telemetry", mode=2)
+        robot.send("set_heading", heading=90)
+        robot.run_ms(1500)
+        robot.send("goto_xy", x=600, y=300)
+        for row in range(50):
+            robot.send("read_map_row", row=row)
+        for i in range(32):
+            robot.send("set_step", index=i, primitive="W", p1=1000, p2=0)
+        robot.run_ms(2000)
+        longest = robot.odo.read_var("wdt_longest")
+        print(f"longest run of ticks between two watchdog clears: {longest}")
+        assert robot.odo.resets == []
+        assert 1 <= longest <= 4, f"{longest} ms between clears (the period is {WATCHDOG_MS})"

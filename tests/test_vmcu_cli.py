@@ -32,7 +32,10 @@ def test_sim_dsodo_runs_the_supervisor_on_the_whole_robot(capsys):
     pins = {d["pin"] for d in lines if "pin" in d}
     assert {"hb", "cs1", "cs2", "txen1", "led1"} <= pins
     heartbeats = [d for d in lines if d.get("pin") == "hb" and d["value"] == "1"]
-    assert 195 <= len(heartbeats) <= 200, "the supervisor's own 1 ms heartbeat"
+    # the supervisor's own 1 ms heartbeat, off for its first 10 ticks after the reset
+    # (docs/dsodo.md "Watchdog"): from 11 ms on
+    assert 185 <= len(heartbeats) <= 190, "the supervisor's own 1 ms heartbeat"
+    assert 10_000_000 < heartbeats[0]["t_ns"] < 12_000_000
     assert any(d.get("uart") == 1 for d in lines), "it talks to its controllers"
 
 

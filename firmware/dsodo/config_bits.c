@@ -13,8 +13,9 @@
 #pragma config FOS = PRI
 #pragma config FCKSMEN = CSW_FSCM_OFF
 
-/* Watchdog on: 2 ms nominal x 8 x 2 = 32 ms. The 1 ms TMR1 interrupt clears it (seed), so
- * only a dead timebase or an interrupt storm at a higher priority lets it expire. */
+/* Watchdog on: 2 ms nominal x 8 x 2 = 32 ms. The 1 ms TMR1 interrupt clears it (seed), but
+ * only after the main loop has checked in (timebase.c; docs/dsodo.md "Watchdog"), so a hung
+ * main loop lets it expire, as do a dead timebase and an interrupt storm. */
 #pragma config WDT = WDT_ON
 #pragma config FWPSA = WDTPSA_8
 #pragma config FWPSB = WDTPSB_2

@@ -50,6 +50,7 @@ const debug_var_t debug_vars[] = {
     {"mc2_stops", &motors[MC_LEFT].sup.stops, DBG_U16},
     {"mc1_trips", &motors[MC_RIGHT].sup.trips, DBG_U16},
     {"mc2_trips", &motors[MC_LEFT].sup.trips, DBG_U16},
+    {"wdt_longest", &timebase_wdt.longest, DBG_U8},
 };
 
 const uint8_t debug_var_count = (uint8_t)(sizeof debug_vars / sizeof debug_vars[0]);

@@ -5,7 +5,8 @@
  * Idle() until the next one: no delay, no busy wait. Per 1 ms tick it runs the motor
  * controllers' bring-up and poll schedule; per poll cycle (both controllers' counts in) the
  * navigation; and whenever bytes came, the commands of telemetry (UART2) and of the main board
- * (I2C).
+ * (I2C). Every pass ends with a check-in: the 1 ms TMR1 ISR clears the watchdog only after one
+ * (timebase.c), so a loop that hangs ends in a watchdog reset.
  */
 #include "board.h"
 #include "commands.h"
@@ -111,6 +112,7 @@ int main(void)
         mc_bus_service();        /* start what the commands and the cycle queued */
         leds_status();
         timebase_busy_end();
+        timebase_checkin();      /* a whole pass: the watchdog may be cleared */
         Idle();
     }
 }

@@ -91,3 +91,33 @@ void sup_rearm(sup_t *s)
         s->flags = (uint8_t)((s->flags & (uint8_t)~SUP_TRIPPED) | SUP_REARMING);
     }
 }
+
+/* ------------------------------------------------------------------ the watchdog's gate */
+
+void wdt_gate_init(wdt_gate_t *g)
+{
+    g->alive = 0;
+    g->since = 0;
+    g->longest = 0;
+}
+
+void wdt_gate_checkin(wdt_gate_t *g)
+{
+    g->alive = 1;                /* one byte: a single write, nothing to tear */
+}
+
+uint8_t wdt_gate_tick(wdt_gate_t *g)
+{
+    if (g->since != 0xFFu) {
+        g->since++;
+    }
+    if (!g->alive) {
+        return 0;
+    }
+    g->alive = 0;
+    if (g->since > g->longest) {
+        g->longest = g->since;
+    }
+    g->since = 0;
+    return 1;
+}

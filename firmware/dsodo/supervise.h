@@ -63,4 +63,21 @@ uint8_t sup_pausing(const sup_t *s);
 /* The deliberate re-arm of a tripped controller: its next setpoint goes with `W`, once. */
 void sup_rearm(sup_t *s);
 
+/*
+ * The watchdog's gate (timebase.c): the 1 ms TMR1 ISR clears the watchdog only when the main
+ * loop has finished a pass since the last clear, so a main loop that hangs with interrupts
+ * running ends in a watchdog reset. `alive` is set by the main loop, taken by the ISR.
+ */
+typedef struct {
+    volatile uint8_t alive; /* a main-loop pass ended since the last clear */
+    uint8_t since;          /* ticks since the last clear (saturating) */
+    uint8_t longest;        /* the longest such run of ticks: a figure for docs and tests */
+} wdt_gate_t;
+
+void wdt_gate_init(wdt_gate_t *g);
+/* Main loop, once per pass. */
+void wdt_gate_checkin(wdt_gate_t *g);
+/* TMR1 ISR, every tick: 1 if it must clear the watchdog now. */
+uint8_t wdt_gate_tick(wdt_gate_t *g);
+
 #endif /* SUPERVISE_H */

@@ -7,6 +7,7 @@
 volatile uint16_t timebase_ticks;
 uint32_t timebase_uptime_ms;
 uint8_t idle_percent = 100;
+wdt_gate_t timebase_wdt;
 
 #define IDLE_WINDOW_MS 100u
 
@@ -15,6 +16,7 @@ static volatile uint16_t guard_cycles;  /* a guard is pending (0: none) */
 static uint16_t busy_t0, busy_tick0;
 static uint32_t busy_cycles;     /* in this window */
 static uint16_t window_start;
+static volatile uint8_t quiet_ms;       /* ticks left without a heartbeat pulse */
 
 /* OC1 in simple-PWM mode on TMR3 with PR3 = 3: a period of 4 instruction cycles = 16 Fosc
  * clocks, i.e. the 7.3728 MHz crystal frequency again (seed: PWM_period = (PRx + 1) 4 TOSC
@@ -35,6 +37,8 @@ static void clock_out_init(void)
 void timebase_init(void)
 {
     timebase_ticks = 0;
+    wdt_gate_init(&timebase_wdt);
+    quiet_ms = HEARTBEAT_QUIET_MS;
     HEARTBEAT_OUT = 0;
     TRISBbits.TRISB5 = 0;
 
@@ -59,6 +63,11 @@ void timebase_init(void)
     IPC0bits.T1IP = IPL_TIMEBASE;
     IEC0bits.T1IE = 1;
     T1CONbits.TON = 1;
+}
+
+void timebase_checkin(void)
+{
+    wdt_gate_checkin(&timebase_wdt);
 }
 
 void timebase_busy_begin(void)
@@ -110,10 +119,16 @@ void timebase_guard(uint16_t cycles)
 ISR(_T1Interrupt)
 {
     IFS0bits.T1IF = 0;
-    HEARTBEAT_OUT = 1;           /* both controllers' INT0: rising edge = sample now */
-    pulse_on = 1;                /* a running guard restarts after the pulse: only longer */
-    one_shot((uint16_t)HEARTBEAT_PULSE_CYCLES);
-    ClrWdt();
+    if (quiet_ms != 0) {
+        quiet_ms--;              /* just after a reset: the controllers stop on their own */
+    } else {
+        HEARTBEAT_OUT = 1;       /* both controllers' INT0: rising edge = sample now */
+        pulse_on = 1;            /* a running guard restarts after the pulse: only longer */
+        one_shot((uint16_t)HEARTBEAT_PULSE_CYCLES);
+    }
+    if (wdt_gate_tick(&timebase_wdt)) {
+        ClrWdt();                /* the main loop is alive, and so is this timebase */
+    }
     timebase_ticks++;
     mc_bus_isr_tick();
     telemetry_isr_tick();

@@ -71,7 +71,8 @@
     X(test_sup_an_overload_trips_halts_and_stops_the_robot_once)         \
     X(test_sup_navigation_never_re_arms_a_trip)                          \
     X(test_sup_the_re_arm_sends_one_w_and_ignores_the_old_trip_until_then) \
-    X(test_sup_minus_30_read_with_e_is_a_trip_a_w_re_armed_unseen)
+    X(test_sup_minus_30_read_with_e_is_a_trip_a_w_re_armed_unseen)       \
+    X(test_wdt_gate_clears_only_after_a_check_in)
 
 #define DSODO_DECLARE_TEST(name) void name(void);
 DSODO_TEST_CASES(DSODO_DECLARE_TEST)

@@ -1,5 +1,5 @@
 /* Supervising the motor controllers (supervise.c): what each poll reply's state bits and each
- * `e` lead to, and the deliberate re-arm after a trip. */
+ * `e` lead to, the deliberate re-arm after a trip, and the watchdog's gate. */
 #include "supervise.h"
 #include "test_cases.h"
 #include "unit_test.h"
@@ -168,4 +168,27 @@ void test_sup_minus_30_read_with_e_is_a_trip_a_w_re_armed_unseen(void)
     CHECK(!sup_may_send(&s));
     CHECK_EQ(sup_on_status(&s, ST_CURRENT_OVERLOAD), 0);
     CHECK_EQ(s.trips, 1);
+}
+
+void test_wdt_gate_clears_only_after_a_check_in(void)
+{
+    wdt_gate_t g;
+    uint16_t k;
+    wdt_gate_init(&g);
+    CHECK_EQ(wdt_gate_tick(&g), 0);      /* no pass yet */
+    wdt_gate_checkin(&g);
+    CHECK_EQ(wdt_gate_tick(&g), 1);
+    CHECK_EQ(wdt_gate_tick(&g), 0);      /* one clear per check-in */
+    wdt_gate_checkin(&g);
+    wdt_gate_checkin(&g);
+    CHECK_EQ(wdt_gate_tick(&g), 1);
+    CHECK_EQ(g.longest, 2);              /* two ticks between those two clears */
+    for (k = 0; k < 1000; k++) {         /* a hung loop: never again */
+        CHECK_EQ(wdt_gate_tick(&g), 0);
+    }
+    CHECK_EQ(g.since, 255);              /* saturates */
+    wdt_gate_checkin(&g);
+    CHECK_EQ(wdt_gate_tick(&g), 1);
+    CHECK_EQ(g.longest, 255);
+    CHECK_EQ(g.since, 0);
 }
