@@ -194,17 +194,20 @@ def test_a_corrupted_reply_checksum_is_latched_as_minus_1(robot):
 # out at its next TX enable ahead of the fresh one. dsODO takes the stale reply as the
 # answer and lowers the enable while the fresh one's first byte is on the wire; that byte
 # goes out whole (the bus learns a byte at its start) and collides with mc2's reply:
-# dsODO's receiver reports it (-5).
-@pytest.mark.parametrize("delay_ms,timeouts,status", [(2, 0, 0), (10, 1, -5)])
+# dsODO's receiver reports it (-5). The 12 ms at the new delay hold one poll or two, by the
+# poll's phase (a cycle in which something is reported runs a little longer): one late reply
+# each.
+@pytest.mark.parametrize("delay_ms,timeouts,status", [(2, (0, 0), 0), (10, (1, 2), -5)])
 def test_a_late_reply_is_accepted_within_the_timeout_and_not_after(robot, delay_ms, timeouts,
                                                                    status):
     mc1 = robot.session.emulator("mc1")
     before = robot.odo.read_var("mc_timeouts")
     mc1.set_reply_delay(delay_ms * MS)
-    robot.run_ms(12)  # one poll cycle at the new delay
+    robot.run_ms(12)  # a poll cycle at the new delay
     mc1.set_reply_delay(0)
     robot.run_ms(60)
-    assert robot.odo.read_var("mc_timeouts") - before == timeouts
+    low, high = timeouts
+    assert low <= robot.odo.read_var("mc_timeouts") - before <= high
     assert robot.status() == status
     assert robot.odo.read_var("motors_state") == MOTORS_RUN
 

@@ -155,6 +155,10 @@ static void deadline_update(void)
     vmcu_deadline = force_slow ? 0 : d;
 }
 
+/* A point costing more than this is library work, interruptible within its cycles
+ * (vmcu_point_slow); a plain block or access is not. */
+#define VMCU_INTERRUPTIBLE_COST 32u
+
 void vmcu_point_slow(vmcu_time_t t)
 {
     /* An access wider than 16 bits under way finishes first (its second half may take time
@@ -168,6 +172,26 @@ void vmcu_point_slow(vmcu_time_t t)
     if (!vmcu_sched_dirty && t < next_cached) {
         vmcu_now = t;
         vmcu_deadline = force_slow ? 0 : next_cached;
+        return;
+    }
+    if (cost > VMCU_INTERRUPTIBLE_COST) {
+        /* A block with library work (costs.toml [library], [calls]): on the chip the
+         * routine is interruptible at every instruction, so an interrupt that becomes
+         * pending in its cycles is taken then, and the rest of the routine's cycles follow
+         * the ISR. */
+        vmcu_time_t left = cost;
+        while (left > 0) {
+            vmcu_time_t s = vmcu_next_event();
+            if (vmcu_driver != NULL && vmcu_horizon + 1u < s)
+                s = vmcu_horizon + 1u;
+            vmcu_time_t step = s > vmcu_now ? s - vmcu_now : 1u;
+            if (step > left)
+                step = left;
+            vmcu_advance_to(vmcu_now + step);
+            left -= step;
+            vmcu_irq_preempt();
+        }
+        deadline_update();
         return;
     }
     vmcu_advance_to(t);
