@@ -232,40 +232,39 @@ static void record_i2c(engine_t *e, const engine_node_t *n, const vmcu_node_even
     out_frame(&e->out.frames, EL_NODE_OUT, p, sizeof p);
 }
 
-/* A node's reset in place, as the control-link v1 RESET_EVENT frame (docs/vmcu.md). */
-static void record_reset(engine_t *e, const engine_node_t *n, const vmcu_node_event_t *ev)
+/* A node's control-link v1 frame of `kind` whose payload is the event's time (8 bytes), its
+ * `a`, `extra` more bytes, then its name (docs/vmcu.md). */
+static void record_named(engine_t *e, const engine_node_t *n, uint8_t kind,
+                         const vmcu_node_event_t *ev, const uint8_t *extra, size_t nextra)
 {
     size_t name_len = ev->name ? strlen(ev->name) : 0;
     size_t at = out_begin(&e->out.frames, EL_NODE_OUT);
-    size_t plen = 11 + name_len;
-    uint8_t head[4] = {(uint8_t)n->index, LINK_RESET_EVENT, (uint8_t)plen, (uint8_t)(plen >> 8)};
-    uint8_t body[11];
-    for (unsigned i = 0; i < 8; i++)
-        body[i] = (uint8_t)(ev->t_ns >> (8 * i));
-    body[8] = ev->a;
-    body[9] = (uint8_t)ev->c;
-    body[10] = (uint8_t)(ev->c >> 8);
-    out_put(&e->out.frames, head, 4);
-    out_put(&e->out.frames, body, sizeof body);
-    out_put(&e->out.frames, ev->name, name_len);
-    out_end(&e->out.frames, at);
-}
-
-/* A torn access (the timed vmcu's finding), as the control-link v1 TORN frame. */
-static void record_torn(engine_t *e, const engine_node_t *n, const vmcu_node_event_t *ev)
-{
-    size_t name_len = ev->name ? strlen(ev->name) : 0;
-    size_t at = out_begin(&e->out.frames, EL_NODE_OUT);
-    size_t plen = 9 + name_len;
-    uint8_t head[4] = {(uint8_t)n->index, LINK_TORN, (uint8_t)plen, (uint8_t)(plen >> 8)};
+    size_t plen = 9 + nextra + name_len;
+    uint8_t head[4] = {(uint8_t)n->index, kind, (uint8_t)plen, (uint8_t)(plen >> 8)};
     uint8_t body[9];
     for (unsigned i = 0; i < 8; i++)
         body[i] = (uint8_t)(ev->t_ns >> (8 * i));
     body[8] = ev->a;
     out_put(&e->out.frames, head, 4);
     out_put(&e->out.frames, body, sizeof body);
-    out_put(&e->out.frames, ev->name, name_len);
+    if (nextra != 0)
+        out_put(&e->out.frames, extra, nextra);
+    if (name_len != 0)
+        out_put(&e->out.frames, ev->name, name_len);
     out_end(&e->out.frames, at);
+}
+
+/* A node's reset in place, as the RESET_EVENT frame: its cause and RCON after it. */
+static void record_reset(engine_t *e, const engine_node_t *n, const vmcu_node_event_t *ev)
+{
+    uint8_t rcon[2] = {(uint8_t)ev->c, (uint8_t)(ev->c >> 8)};
+    record_named(e, n, LINK_RESET_EVENT, ev, rcon, sizeof rcon);
+}
+
+/* A torn access (the timed vmcu's finding), as the TORN frame: its kind and its text. */
+static void record_torn(engine_t *e, const engine_node_t *n, const vmcu_node_event_t *ev)
+{
+    record_named(e, n, LINK_TORN, ev, NULL, 0);
 }
 
 /* ------------------------------------------------------------------ routing */
