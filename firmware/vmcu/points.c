@@ -209,10 +209,8 @@ static window_t between_halves(uint32_t *p, const void *site)
     return w;
 }
 
-void vmcu_wide_read(void *p, unsigned size);
-void vmcu_wide_read(void *p, unsigned size)
+static void wide_read_at(void *p, unsigned size, const void *site)
 {
-    const void *site = __builtin_return_address(0);
     if (!vmcu_points_on)
         return;
     if (size != 4u || sfr_word(p) >= 0) {
@@ -238,10 +236,8 @@ void vmcu_wide_read(void *p, unsigned size)
     vmcu_timing_dirty();
 }
 
-void vmcu_wide_write(void *p, unsigned size);
-void vmcu_wide_write(void *p, unsigned size)
+static void wide_write_at(void *p, unsigned size, const void *site)
 {
-    const void *site = __builtin_return_address(0);
     if (!vmcu_points_on)
         return;
     if (size != 4u || sfr_word(p) >= 0) {
@@ -255,6 +251,37 @@ void vmcu_wide_write(void *p, unsigned size)
     wr.before = *(uint32_t *)p;
     wr.pending = 1; /* the store happens after this returns: the next point does the rest */
     vmcu_timing_dirty();
+}
+
+/* A 4-byte access of an unknown address (a volatile one through a pointer: it may be a
+ * register). */
+void vmcu_wide_read(void *p, unsigned size);
+void vmcu_wide_read(void *p, unsigned size)
+{
+    wide_read_at(p, size, __builtin_return_address(0));
+}
+
+void vmcu_wide_write(void *p, unsigned size);
+void vmcu_wide_write(void *p, unsigned size)
+{
+    wide_write_at(p, size, __builtin_return_address(0));
+}
+
+/* A 4-byte access of firmware data, from its inline point: the code added both halves' cost
+ * and met the deadline, so an interrupt may fall between the halves. Without a deadline in
+ * those cycles nothing can run between them, and the inline code goes on (the fast path). */
+void vmcu_wide_read_reached(void *p, unsigned cost);
+void vmcu_wide_read_reached(void *p, unsigned cost)
+{
+    vmcu_now -= cost;
+    wide_read_at(p, 4u, __builtin_return_address(0));
+}
+
+void vmcu_wide_write_reached(void *p, unsigned cost);
+void vmcu_wide_write_reached(void *p, unsigned cost)
+{
+    vmcu_now -= cost;
+    wide_write_at(p, 4u, __builtin_return_address(0));
 }
 
 static void finish_write(void)

@@ -500,8 +500,13 @@ class Rewriter:
             if timed and size == 4 and self.costs.wide_halves:
                 # Two 16-bit halves on the dsPIC30F: tearable (points.c). 8-byte accesses are
                 # pointers on the host, one word on the chip.
-                return [f"{indent}movl\t${size}, %esi",
-                        f"{indent}call\tvmcu_wide_{rw}@PLT"]
+                if prefix == "volatile_" and where is None:  # perhaps a register
+                    return [f"{indent}movl\t${size}, %esi",
+                            f"{indent}call\tvmcu_wide_{rw}@PLT"]
+                # Firmware data: both halves' cost inline; only when an event is due in
+                # those cycles may an interrupt fall between them (vmcu_wide_*_reached).
+                return self.point(indent, 2 * self.costs.mem, f"vmcu_wide_{rw}_reached",
+                                  "%esi")
             if prefix == "volatile_" and where is None:
                 return [f"{indent}call\tvmcu_vol_{rw}{size}@PLT"]  # decided by the address
             if not timed:
