@@ -5,6 +5,7 @@
 #   make -C firmware test       build and run the C unit tests
 #   make -C firmware xc16       build dsPID for a real dsPIC30F4012 with Microchip XC16
 #   make -C firmware check16    compile the chips' sources with a 16-bit int (avr-gcc)
+#   make -C firmware budget     RAM, stack and flash of dsPID and dsODO against their chips
 #   make -C firmware -s list-programs   the programs `all` builds, one a line (the wheel's
 #                               build step, setup.py, packages the engine and nodes among them)
 #

@@ -7,6 +7,10 @@
 #                              XC16_DSODO_SRCS (-D__dsPIC30F3013__), both without
 #                              config_bits.c, and the protocol library (PROTO_SRCS); objects
 #                              only, no link, into build/check16/. -Werror: any warning fails.
+#   make -C firmware budget    from those objects, each firmware's static RAM, worst-case
+#                              stack and flash against its chip (check16/budget.py,
+#                              docs/xc16.md "Resource budgets"); fails when one does not fit,
+#                              writes build/check16/budget.json.
 #
 # The host build's 32-bit int hides what integer promotion does on the dsPIC30F: there a
 # uint16_t does not promote to int but stays unsigned int, int16_t * int16_t is a 16-bit
@@ -32,8 +36,11 @@
 CHECK16_CC ?= avr-gcc
 CHECK16_MCU ?= atmega2560
 CHECK16_BUILD := $(ROOT)/build/check16
+# For the budget tool (budget.py): -fstack-usage writes each object's .su file beside it (every
+# function's frame), -gdwarf-4 the types that tell which functions a call through a pointer
+# can reach. Neither changes the code.
 CHECK16_CFLAGS := -mmcu=$(CHECK16_MCU) -std=gnu99 -Os $(WARN) -Wsign-conversion \
-                  -Wfloat-conversion -Dmain=vmcu_firmware_main -MMD -MP
+                  -Wfloat-conversion -Dmain=vmcu_firmware_main -fstack-usage -gdwarf-4 -MMD -MP
 
 CHECK16_DSPID_SRCS := $(filter-out dspid/config_bits.c,$(filter dspid/%,$(XC16_SRCS)))
 CHECK16_DSODO_SRCS := $(filter-out dsodo/config_bits.c,$(filter dsodo/%,$(XC16_DSODO_SRCS)))
@@ -47,7 +54,7 @@ CHECK16_CPPFLAGS_dspid := -Idspid -Icommon -Ivmcu/include -D__dsPIC30F4012__
 CHECK16_CPPFLAGS_dsodo := -Idsodo -Icommon -Ivmcu/include -D__dsPIC30F3013__
 CHECK16_CPPFLAGS_common := -Icommon
 
-.PHONY: check16 check16-cc
+.PHONY: check16 check16-cc budget
 check16: $(CHECK16_OBJS)
 	@echo "check16: $(words $(CHECK16_SRCS)) sources compile with a 16-bit int ($(CHECK16_CC) -mmcu=$(CHECK16_MCU))"
 
@@ -62,5 +69,18 @@ check16-cc:
 $(CHECK16_BUILD)/%.o: %.c check16/rules.mk | check16-cc
 	@mkdir -p $(dir $@)
 	$(CHECK16_CC) $(CHECK16_CFLAGS) $(CHECK16_CPPFLAGS_$(firstword $(subst /, ,$<))) -c $< -o $@
+
+# The resource budgets (docs/xc16.md "Resource budgets"): per --firmware its name, its chip
+# and its objects (the tool reads the .su and .d files beside them).
+CHECK16_BUDGET := check16/budget.py
+CHECK16_DSPID_OBJS := $(CHECK16_DSPID_SRCS:%.c=$(CHECK16_BUILD)/%.o) \
+                      $(CHECK16_PROTO_SRCS:%.c=$(CHECK16_BUILD)/%.o)
+CHECK16_DSODO_OBJS := $(CHECK16_DSODO_SRCS:%.c=$(CHECK16_BUILD)/%.o) \
+                      $(CHECK16_PROTO_SRCS:%.c=$(CHECK16_BUILD)/%.o)
+budget: $(CHECK16_DSPID_OBJS) $(CHECK16_DSODO_OBJS) $(wildcard check16/budget*.py)
+	python3 $(CHECK16_BUDGET) --build $(CHECK16_BUILD) --json $(CHECK16_BUILD)/budget.json \
+	  --cc $(CHECK16_CC) --mcu $(CHECK16_MCU) \
+	  --firmware dsPID dsPIC30F4012 $(CHECK16_DSPID_OBJS) \
+	  --firmware dsODO dsPIC30F3013 $(CHECK16_DSODO_OBJS)
 
 -include $(shell find $(CHECK16_BUILD) -name '*.d' 2>/dev/null)

@@ -1,0 +1,283 @@
+"""Resource budgets of the firmwares against their chips (docs/xc16.md "Resource budgets").
+
+    python3 check16/budget.py [--json OUT.json] [--build DIR]
+        --firmware NAME CHIP OBJECT... [--firmware NAME CHIP OBJECT...]
+        [--ram-limit BYTES] [--flash-limit WORDS] [--cc avr-gcc] [--mcu atmega2560]
+
+From the avr-gcc objects of `make -C firmware check16` (16-bit int and pointers, as XC16) and
+the .su and .d files beside them (frames; the source and the headers it included), per
+firmware: static RAM (.data + .bss + .noinit + COMMON), a worst-case stack (main plus the
+deepest ISR of each interrupt priority level, frames rebuilt for the dsPIC), and a flash
+figure (instructions as dsPIC words, constants, vectors). All three are estimates made from
+AVR code by the rules in budget_model.py. Exit status 0 when every firmware fits, 1 when a
+budget is exceeded (the message names the firmware, the budget, by how much and the biggest
+contributors), 2 on bad input. Run it where the compiler ran (firmware/): the .d files name
+the sources relative to there.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+import tempfile
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import budget_model as model
+from budget_elf import (
+    BudgetError,
+    LinkedImage,
+    ObjectFile,
+    Routine,
+    link_for_library,
+    run_tool,
+)
+from budget_figures import Flash, Ram, flash, static_ram
+from budget_priorities import Priority, device_file, priorities
+from budget_stack import CallPath, StackEstimate, build, estimate
+
+FIRMWARE_DIR = Path(__file__).resolve().parent.parent
+DEVICES = FIRMWARE_DIR / "vmcu" / "devices"
+TOP = 10  # variables listed per firmware
+
+
+@dataclass
+class Result:
+    """Everything the tool found about one firmware, and what does not fit."""
+
+    name: str
+    chip: model.Chip
+    ram: Ram
+    stack: StackEstimate
+    priorities: dict[str, Priority]
+    flash: Flash
+    failures: list[str] = field(default_factory=list)
+
+    @property
+    def margin(self) -> int:
+        """RAM kept free for the estimates' errors."""
+        return model.ram_margin(self.chip)
+
+    @property
+    def stack_reserve(self) -> int:
+        """The RAM the stack needs: the estimate and the margin, at least the link's minimum."""
+        return max(self.stack.worst + self.margin, model.LINK_MIN_STACK)
+
+    @property
+    def ram_need(self) -> int:
+        """Static data plus the stack's reserve."""
+        return self.ram.aligned + self.stack_reserve
+
+
+def avr_return_bytes(cc: str, mcu: str) -> int:
+    """Bytes of an AVR return address on the check's MCU (3 on parts with a 22-bit PC)."""
+    macros = run_tool([cc, f"-mmcu={mcu}", "-dM", "-E", "-x", "c", "/dev/null"])
+    return 3 if "__AVR_3_BYTE_PC__" in macros else 2
+
+
+def library_routines(objects: list[ObjectFile], image: LinkedImage) -> list[Routine]:
+    """The libm/libgcc routines the objects use, and the ones those call."""
+    defined = {f.name for o in objects for f in o.functions if f.is_global}
+    todo = sorted(n for o in objects for n in o.undefined()
+                  if n in image.by_name and n not in defined)
+    seen: dict[str, Routine] = {}
+    while todo:
+        name = todo.pop()
+        if name not in seen:
+            seen[name] = image.routine(name)
+            todo += seen[name].calls
+    return sorted(seen.values(), key=lambda r: r.name)
+
+
+def analyse(name: str, chip: model.Chip, paths: list[Path], cc: str, mcu: str) -> Result:
+    """Read one firmware's objects and compute its figures."""
+    tools = cc.removesuffix("gcc")
+    readelf, objdump = tools + "readelf", tools + "objdump"
+    objects = [ObjectFile(p, readelf, objdump) for p in paths]
+    avr_return = avr_return_bytes(cc, mcu)
+    with tempfile.TemporaryDirectory() as tmp:
+        elf = link_for_library(cc, mcu, [o.path for o in objects], Path(tmp) / f"{name}.elf")
+        image = LinkedImage(elf, readelf, objdump, avr_return)
+    graph = build(objects, image, avr_return, readelf)
+    isrs = sorted(k for k in graph.entries if k != "main")
+    headers = sorted({h for o in objects for h in o.headers})
+    prio = priorities(isrs, [o.source for o in objects], headers,
+                      device_file(DEVICES, chip.name))
+    return Result(name, chip, static_ram(objects), estimate(graph, prio), prio,
+                  flash(objects, library_routines(objects, image)))
+
+
+def _rel(path: str, build_dir: Path) -> str:
+    try:
+        return str(Path(path).relative_to(build_dir))
+    except ValueError:
+        return path
+
+
+def check(r: Result, build_dir: Path) -> None:
+    """Record every budget the firmware exceeds, with its biggest contributors."""
+    biggest = ", ".join(f"{v.name} {v.size} B ({_rel(v.where, build_dir)})"
+                        for v in r.ram.variables[:5])
+    if r.ram_need > r.chip.ram_bytes:
+        r.failures.append(
+            f"{r.name} does not fit the {r.chip.name}'s RAM: needs {r.ram_need} B (static "
+            f"{r.ram.aligned} + stack {r.stack.worst} + margin {r.margin}"
+            + (f", raised to the link's --stack={model.LINK_MIN_STACK}"
+               if r.stack_reserve > r.stack.worst + r.margin else "")
+            + f") of {r.chip.ram_bytes} B: over by {r.ram_need - r.chip.ram_bytes} B. "
+            f"Biggest static data: {biggest}. Deepest stack: {r.stack.main.text()}"
+        )
+    if r.flash.words > r.chip.flash_words:
+        r.failures.append(
+            f"{r.name} does not fit the {r.chip.name}'s flash: {r.flash.words} instruction "
+            f"words of {r.chip.flash_words}: over by {r.flash.words - r.chip.flash_words} "
+            f"(code {r.flash.code}, constants {r.flash.const_words}, data "
+            f"{r.flash.data_init_words}, vectors {r.flash.vectors})"
+        )
+
+
+def report(r: Result, build_dir: Path) -> str:
+    """The human-readable figures of one firmware."""
+    c, ram, st, fl = r.chip, r.ram, r.stack, r.flash
+    out = [f"{r.name} on {c.name} ({c.ram_bytes} B RAM, {c.flash_words} instruction words = "
+           f"{c.flash_bytes} B flash; data sheet {c.datasheet})"]
+    out.append(f"  static RAM  {ram.avr} B in the AVR objects (.data {ram.data}, .bss {ram.bss}"
+               + (f", .noinit {ram.noinit}" if ram.noinit else "")
+               + f", COMMON {ram.common}); {ram.aligned} B word-aligned as on the dsPIC")
+    for i, v in enumerate(ram.variables[:TOP]):
+        label = "largest" if i == 0 else ""
+        out.append(f"    {label:8} {v.size:5} B  {v.name} ({_rel(v.where, build_dir)})")
+    out.append(f"  stack       {st.worst} B worst case = main {st.main.bytes} + "
+               f"{len(st.levels)} nested interrupt level(s) "
+               f"{st.worst - st.main.bytes} (dsPIC frames estimated from the AVR's)")
+    out.append(f"    main     {st.main.bytes:5} B  {st.main.text()}")
+    for lv in st.levels:
+        out.append(f"    IPL {lv.ipl}    {lv.path.bytes:5} B  {lv.path.text()}  "
+                   f"(+{model.ISR_ENTRY} entry +{model.ISR_PROLOGUE} prologue)")
+    free = c.ram_bytes - r.ram_need
+    out.append(f"  RAM         {ram.aligned} static + {st.worst} stack + {r.margin} margin"
+               + (f" (stack reserve raised to --stack={model.LINK_MIN_STACK})"
+                  if r.stack_reserve > st.worst + r.margin else "")
+               + f" = {r.ram_need} B of {c.ram_bytes}: "
+               + (f"{free} B to spare" if free >= 0 else f"OVER by {-free} B"))
+    pct = 100.0 * fl.words / c.flash_words
+    out.append(f"  flash       {fl.words} words = {fl.words * model.FLASH_BYTES_PER_WORD} B of "
+               f"{c.flash_words} words ({pct:.1f} %): code {fl.code}, constants "
+               f"{fl.const_words}, .data init {fl.data_init_words}, vectors {fl.vectors}"
+               + ("" if fl.words <= c.flash_words else "  OVER"))
+    if fl.words <= c.flash_words and fl.words > model.FLASH_WARN_FRACTION * c.flash_words:
+        out.append(f"              over {model.FLASH_WARN_FRACTION:.0%} of the chip by this "
+                   "over-count: confirm with a real build (make xc16 / xc16-dsodo, --report-mem)")
+    if fl.library:
+        out.append(f"              not counted: {len(fl.library_routines)} libm/libgcc routines "
+                   f"the code calls, {fl.library} AVR instructions (XC16 links its own)")
+    return "\n".join(out)
+
+
+def as_json(results: list[Result], build_dir: Path) -> dict[str, object]:
+    """The figures for machines (build/check16/budget.json)."""
+    def path(p: CallPath) -> dict[str, object]:
+        return {"bytes": p.bytes, "functions": [k.split("@")[0] for k in p.keys],
+                "through_pointer": sorted(p.pointer_calls)}
+
+    return {
+        "estimate": "avr-gcc objects of make check16, adjusted for the dsPIC30F "
+                    "(docs/xc16.md \"Resource budgets\")",
+        "model": {
+            "dspic_return": model.DSPIC_RETURN, "dspic_lnk": model.DSPIC_LNK,
+            "dspic_saved_max": model.DSPIC_SAVED_MAX, "isr_entry": model.ISR_ENTRY,
+            "isr_prologue": model.ISR_PROLOGUE, "link_min_stack": model.LINK_MIN_STACK,
+            "ram_margin_fraction": model.RAM_MARGIN_FRACTION,
+            "vector_words": model.VECTOR_WORDS,
+        },
+        "firmwares": {
+            r.name: {
+                "chip": {"name": r.chip.name, "ram_bytes": r.chip.ram_bytes,
+                         "flash_words": r.chip.flash_words},
+                "ram": {"static_avr": r.ram.avr, "static": r.ram.aligned, "data": r.ram.data,
+                        "bss": r.ram.bss, "noinit": r.ram.noinit, "common": r.ram.common,
+                        "largest": [{"name": v.name, "object": _rel(v.where, build_dir),
+                                     "bytes": v.size} for v in r.ram.variables[:TOP]],
+                        "objects": [{"object": _rel(o, build_dir), "bytes": n}
+                                    for o, n in r.ram.objects[:TOP]],
+                        "margin": r.margin, "need": r.ram_need,
+                        "free": r.chip.ram_bytes - r.ram_need},
+                "stack": {"worst": r.stack.worst, "main": path(r.stack.main),
+                          "levels": [{"ipl": lv.ipl, "isr": lv.isr, **path(lv.path)}
+                                     for lv in r.stack.levels],
+                          "isrs": {n: {"bytes": p.bytes, "ipl": list(r.priorities[n].levels),
+                                       "priority_from": r.priorities[n].source}
+                                   for n, p in sorted(r.stack.isrs.items())}},
+                "flash": {"words": r.flash.words, "code": r.flash.code,
+                          "const_words": r.flash.const_words,
+                          "data_init_words": r.flash.data_init_words,
+                          "vectors": r.flash.vectors,
+                          "library_avr_instructions": r.flash.library,
+                          "library_routines": list(r.flash.library_routines)},
+                "fits": not r.failures,
+                "failures": r.failures,
+            }
+            for r in results
+        },
+    }
+
+
+def parse_args(argv: list[str] | None) -> argparse.Namespace:
+    """The command line (see the module's docstring)."""
+    ap = argparse.ArgumentParser(prog="budget.py", description=__doc__.split("\n\n")[0])
+    ap.add_argument("--build", type=Path, default=Path("."),
+                    help="object paths are shown relative to this directory")
+    ap.add_argument("--firmware", nargs="+", action="append", required=True,
+                    metavar="NAME CHIP OBJECT", help="a firmware, its chip and its objects")
+    ap.add_argument("--json", type=Path, help="write the figures here as JSON")
+    ap.add_argument("--cc", default="avr-gcc", help="the check's compiler (its binutils beside)")
+    ap.add_argument("--mcu", default="atmega2560", help="the check's -mmcu")
+    ap.add_argument("--ram-limit", type=int, help="check against this RAM instead of the chip's")
+    ap.add_argument("--flash-limit", type=int,
+                    help="check against this many instruction words instead of the chip's")
+    return ap.parse_args(argv)
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Compute, print and check every firmware's budgets."""
+    args = parse_args(argv)
+    try:
+        results = []
+        for spec in args.firmware:
+            if len(spec) < 3:
+                raise BudgetError(f"--firmware {' '.join(spec)}: give NAME CHIP OBJECT...")
+            name, chip_name, *objs = spec
+            if chip_name not in model.CHIPS:
+                raise BudgetError(f"{name}: unknown chip {chip_name!r}; known: "
+                                  + ", ".join(model.CHIPS))
+            chip = model.CHIPS[chip_name]
+            for limit, what in ((args.ram_limit, "--ram-limit"), (args.flash_limit,
+                                                                 "--flash-limit")):
+                if limit is not None and limit <= 0:
+                    raise BudgetError(f"{what} must be a positive number")
+            chip = model.Chip(chip.name, args.flash_limit or chip.flash_words,
+                              args.ram_limit or chip.ram_bytes, chip.datasheet)
+            results.append(analyse(name, chip, [Path(o) for o in objs], args.cc, args.mcu))
+    except BudgetError as e:
+        print(f"budget: {e}", file=sys.stderr)
+        return 2
+    print("budget: estimates from the avr-gcc objects of make check16, adjusted for the dsPIC30F"
+          " (docs/xc16.md \"Resource budgets\"); not XC16's own figures")
+    for r in results:
+        check(r, args.build)
+        print(report(r, args.build))
+    if args.json:
+        args.json.parent.mkdir(parents=True, exist_ok=True)
+        args.json.write_text(json.dumps(as_json(results, args.build), indent=2) + "\n",
+                             encoding="utf-8")
+    failures = [f for r in results for f in r.failures]
+    for f in failures:
+        print(f"budget: FAIL: {f}", file=sys.stderr)
+    if not failures:
+        print("budget: every firmware fits its chip")
+    return 1 if failures else 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
