@@ -127,6 +127,8 @@ class Node:
     title: str
     doc: str
     commands: tuple[Command, ...]
+    rx_queue_size: int  # entries of the node's layer-2 RX queue (firmware/common/proto.h)
+    rx_data_size: int  # request data bytes the node's receiver keeps (docs/protocol.md)
 
     def by_cmd(self) -> dict[str, Command]:
         """Commands keyed by their letter."""
@@ -211,6 +213,13 @@ def _fields(where: str, raws: list[dict[str, Any]], max_data: int) -> tuple[Fiel
     return fields
 
 
+def _power_of_two(where: str, value: Any) -> None:
+    """A buffer size the firmware wraps its indices of with a mask (and keeps in 16 bits)."""
+    if not isinstance(value, int) or value & (value - 1) or not 2 <= value <= 32768:
+        raise CatalogError(f"{where} must be a power of two 2..32768 (the firmware wraps its "
+                           "indices with a mask)")
+
+
 def load(path: Path | str = CATALOG_PATH) -> Catalog:
     """Parse and check a catalogue file."""
     path = Path(path)
@@ -225,11 +234,10 @@ def load(path: Path | str = CATALOG_PATH) -> Catalog:
             raise CatalogError(f"{path}: [protocol] lacks {key!r}")
     if not 1 <= consts["max_rx_buff"] <= 255:
         raise CatalogError(f"{path}: max_rx_buff must be 1..255 (it travels in one byte)")
-    for key in ("rx_queue_size", "mc_tx_buffer_size"):
-        q = consts.get(key, 0)
-        if not isinstance(q, int) or q & (q - 1) or q < 2:
-            raise CatalogError(f"{path}: [protocol] {key} must be a power of two >= 2 (the "
-                               "firmware wraps its indices with a mask)")
+    if "rx_queue_size" in consts:
+        raise CatalogError(f"{path}: [protocol] rx_queue_size is a per-node setting now: put "
+                           "it in each [nodes.<node>]")
+    _power_of_two(f"{path}: [protocol] mc_tx_buffer_size", consts.get("mc_tx_buffer_size"))
     for key in ("mc_current_limit_ma", "mc_current_limit_ms"):
         v = consts.get(key)
         if not isinstance(v, int) or not 0 < v <= 32767:
@@ -279,8 +287,20 @@ def load(path: Path | str = CATALOG_PATH) -> Catalog:
         names = [c.name for c in cmds]
         if len(set(names)) != len(names):
             raise CatalogError(f"{path}: nodes.{key}: a command name is defined twice")
+        known = {"title", "doc", "commands", "rx_queue_size", "rx_data_size"}
+        if set(nraw) - known:
+            raise CatalogError(f"{path}: nodes.{key}: unknown key(s) {sorted(set(nraw) - known)}")
+        queue = nraw.get("rx_queue_size")
+        _power_of_two(f"{path}: nodes.{key}.rx_queue_size", queue)
+        keep = nraw.get("rx_data_size")
+        longest = max((c.request_length or 0 for c in cmds), default=0)
+        if not isinstance(keep, int) or not longest <= keep <= max_data:
+            raise CatalogError(
+                f"{path}: nodes.{key}.rx_data_size must be {longest}..{max_data}: at least the "
+                f"longest fixed-length request, at most max_rx_buff-1")
         nodes[key] = Node(
-            key=key, title=nraw.get("title", key), doc=nraw.get("doc", ""), commands=tuple(cmds)
+            key=key, title=nraw.get("title", key), doc=nraw.get("doc", ""), commands=tuple(cmds),
+            rx_queue_size=int(queue), rx_data_size=keep,
         )
     return Catalog(constants=consts, statuses=statuses, nodes=nodes)
 

@@ -53,7 +53,6 @@ def c_header(cat: Catalog) -> str:
         f"#define PROTO_STARTUP_ID {_c_char(k['startup_id'])}",
         f"#define PROTO_SUPERVISOR_ID {_c_char(k['supervisor_id'])}",
         f"#define PROTO_ASSIGNABLE_IDS \"{k['assignable_ids']}\"",
-        f"#define PROTO_RX_QUEUE_SIZE {k['rx_queue_size']}",
         f"#define PROTO_BAUD {k['baud']}UL",
         f"#define PROTO_XTAL_HZ {k['xtal_hz']}UL",
         f"#define PROTO_FCY_HZ {k['fcy_hz']}UL",
@@ -107,6 +106,16 @@ def c_header(cat: Catalog) -> str:
             )
         out.append(f"    /* end of {pfx}_COMMANDS */")
         out.append(f"#define {pfx}_COMMAND_COUNT {len(node.commands)}")
+        fixed_req = [c.request_length for c in node.commands if c.request_length is not None]
+        fixed_rep = [c.reply_length for c in node.commands
+                     if c.has_reply and c.reply_length is not None]
+        out.append(f"/* The longest fixed-length request and reply data of the {key} (bytes). */")
+        out.append(f"#define {pfx}_REQ_LEN_MAX {max(fixed_req, default=0)}")
+        out.append(f"#define {pfx}_REPLY_LEN_MAX {max(fixed_rep, default=0)}")
+        out.append(f"/* Entries of each layer-2 RX queue of the {key} (rx_queue_size), and the")
+        out.append(" * request data its receivers keep (rx_data_size; more is buffer_overflow). */")
+        out.append(f"#define PROTO_{pfx}_RX_QUEUE_SIZE {node.rx_queue_size}")
+        out.append(f"#define PROTO_{pfx}_RX_DATA_SIZE {node.rx_data_size}")
         out.append("")
     out.append("#endif /* PROTO_CATALOG_H */")
     return "\n".join(out) + "\n"
@@ -149,6 +158,9 @@ def docs_tables(cat: Catalog) -> str:
             f"## {node.title}",
             "",
             node.doc,
+            "",
+            f"Layer-2 receive queue (`rx_queue_size`): {node.rx_queue_size} entries per port; "
+            f"request data kept (`rx_data_size`): {node.rx_data_size} bytes.",
             "",
             "| Cmd | name | request data | reply data | len req/reply | meaning |",
             "|---|---|---|---|---|---|",

@@ -92,7 +92,8 @@ class ReferenceDecoder:
 
     Sniffer (node=None): every well-framed packet is a PacketEvent, whatever its ID.
     Node (node="mc", node_id="1"): packets for node_id or broadcast go through layer 4
-    (unknown command -7, wrong request length -9); packets for other IDs give no event.
+    (unknown command -7, wrong request length -9, more request data than the node keeps -8:
+    its rx_data_size); packets for other IDs give no event.
 
     Time: pass t_us to feed()/fault() (or call advance()) and the 1 ms ticks due by then are
     applied first, as in the `--timed` input; without t_us no tick ever happens unless tick()
@@ -123,10 +124,12 @@ class ReferenceDecoder:
         self.node = node
         self.node_id = None if node_id is None else to_byte(node_id, "node_id")
         self._request_len: dict[int, int | None] = {}
+        self._keep = cat.max_rx_buff - 1  # request data the node's receiver keeps
         if node is not None:
             if node not in cat.nodes:
                 raise ValueError(f"unknown node {node!r}; nodes are {', '.join(cat.nodes)}")
             self._request_len = {ord(c.cmd): c.request_length for c in cat.nodes[node].commands}
+            self._keep = cat.nodes[node].rx_data_size
         self._state = IDLE
         self._start = 0  # offset of the open packet's '@'
         self._id = 0
@@ -276,6 +279,9 @@ class ReferenceDecoder:
         want = self._request_len[cmd]
         if want is not None and want != len(data):
             out.append(ErrorEvent(start, self._codes["parse_incomplete"], "parse_incomplete", t_us))
+            return
+        if len(data) > self._keep:  # a command of any length, longer than the node keeps
+            out.append(ErrorEvent(start, self._codes["buffer_overflow"], "buffer_overflow", t_us))
             return
         out.append(PacketEvent(start, pid, cmd, data, t_us))
 

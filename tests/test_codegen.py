@@ -111,7 +111,29 @@ def test_header_receiver_constants_match_the_catalogue() -> None:
     assert int(d["PROTO_MAX_DATA"]) == cat.max_rx_buff - 1
     assert int(d["PROTO_RX_TIMEOUT_TICKS"]) == cat.rx_timeout_ticks
     assert int(d["PROTO_TICK_US"]) == cat.tick_us
-    assert int(d["PROTO_RX_QUEUE_SIZE"]) == int(cat.constants["rx_queue_size"])
+    assert "PROTO_RX_QUEUE_SIZE" not in d, "the queue is sized per node"
+    for key, node in cat.nodes.items():
+        pfx = key.upper()
+        assert int(d[f"PROTO_{pfx}_RX_QUEUE_SIZE"]) == node.rx_queue_size
+        assert int(d[f"PROTO_{pfx}_RX_DATA_SIZE"]) == node.rx_data_size
+        fixed = [c.request_length for c in node.commands if c.request_length is not None]
+        replies = [c.reply_length for c in node.commands
+                   if c.has_reply and c.reply_length is not None]
+        assert int(d[f"{pfx}_REQ_LEN_MAX"]) == max(fixed)
+        assert int(d[f"{pfx}_REPLY_LEN_MAX"]) == max(replies)
+
+
+def test_each_firmware_sizes_its_ports_with_its_own_nodes_constants() -> None:
+    """dsPID's port and dsODO's two command ports take their queue and receiver sizes from the
+    catalogue's [nodes.<node>] (the generated macros), not from a shared constant."""
+    fw = ROOT / "firmware"
+    dspid = (fw / "dspid" / "commands.c").read_text(encoding="utf-8")
+    assert "PROTO_MC_RX_QUEUE_SIZE" in dspid and "PROTO_MC_RX_DATA_SIZE" in dspid
+    for port in ("telemetry.c", "i2c_slave.c"):
+        text = (fw / "dsodo" / port).read_text(encoding="utf-8")
+        assert "PROTO_SUPERVISOR_RX_QUEUE_SIZE" in text, port
+        assert "PROTO_SUPERVISOR_RX_DATA_SIZE" in text, port
+        assert "PROTO_MC_RX" not in text, port
 
 
 def test_dspid_limits_come_from_the_catalogue_alone() -> None:
@@ -136,6 +158,28 @@ def test_dspid_limits_come_from_the_catalogue_alone() -> None:
     speed = defines((dspid / "speed.h").read_text(encoding="utf-8"))
     assert control["CONTROL_KP_DEFAULT"] == "PROTO_MC_KP_DEFAULT"
     assert speed["SPEED_KVEL_DEFAULT"] == "((int32_t)PROTO_MC_KVEL_DEFAULT)"
+
+
+def test_catalogue_rejects_node_buffers_the_firmware_cannot_use(tmp_path: Path) -> None:
+    text = (PROTOCOL_DIR / "catalog.toml").read_text(encoding="utf-8")
+    sv, mc = default().nodes["supervisor"], default().nodes["mc"]
+    bad = tmp_path / "catalog.toml"
+    for old, new, why in (
+        (f"\nrx_queue_size = {sv.rx_queue_size}\n", f"\nrx_queue_size = {sv.rx_queue_size + 8}\n",
+         r"nodes.supervisor.rx_queue_size must be a power of two"),
+        (f"\nrx_queue_size = {mc.rx_queue_size}\n", "\n",
+         r"nodes.mc.rx_queue_size must be a power of two"),
+        (f"\nrx_data_size = {sv.rx_data_size}\n", "\nrx_data_size = 11\n",
+         r"nodes.supervisor.rx_data_size must be 12..63"),
+        (f"\nrx_data_size = {mc.rx_data_size}\n", "\nrx_data_size = 64\n",
+         r"nodes.mc.rx_data_size must be 6..63"),
+        ("\nbaud = 57600\n", "\nbaud = 57600\nrx_queue_size = 128\n",
+         r"rx_queue_size is a per-node setting"),
+    ):
+        assert old in text, old
+        bad.write_text(text.replace(old, new, 1), encoding="utf-8")
+        with pytest.raises(CatalogError, match=why):
+            load(bad)
 
 
 def test_catalogue_rejects_a_reply_buffer_the_firmware_cannot_mask(tmp_path: Path) -> None:

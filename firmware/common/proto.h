@@ -25,7 +25,7 @@ int32_t proto_get_i32(const uint8_t *p);
 
 /* ------------------------------------------------------------------ encoder */
 
-/* Build '@' id cmd len data checksum into out (>= PROTO_MAX_PACKET bytes).
+/* Build '@' id cmd len data checksum into out (n + 5 bytes, at most PROTO_MAX_PACKET).
  * Returns the packet length, or 0 when n > PROTO_MAX_DATA. */
 uint8_t proto_encode(uint8_t *out, uint8_t id, uint8_t cmd, const uint8_t *data, uint8_t n);
 
@@ -36,17 +36,37 @@ uint8_t proto_encode(uint8_t *out, uint8_t id, uint8_t cmd, const uint8_t *data,
 #define PROTO_Q_FAULT 0x8000u
 #define PROTO_Q_FAULT_ENTRY(code) ((uint16_t)(PROTO_Q_FAULT | (uint8_t)(int8_t)(code)))
 
+/* 1 when n entries can make a queue: a power of two (the indices wrap with a mask) from 2 to
+ * 32768 (16-bit indices). Each node sizes its own queues (protocol/catalog.toml
+ * [nodes.<node>] rx_queue_size, the generated PROTO_<NODE>_RX_QUEUE_SIZE) and checks them:
+ * typedef char name[PROTO_QUEUE_SIZE_OK(n) ? 1 : -1]; */
+#define PROTO_QUEUE_SIZE_OK(n) ((n) >= 2u && (n) <= 32768u && ((n) & ((n) - 1u)) == 0u)
+
+/* The circular queue between a UART ISR (producer) and the main loop (consumer) over
+ * storage the node provides. One slot stays free, so it holds size - 1 entries. An entry
+ * that finds it full is lost; the queue remembers where (the first loss only, until it is
+ * reported) and proto_queue_get reports it there, in order, as one rx_queue_overflow fault
+ * entry. */
 typedef struct {
-    volatile uint16_t entry[PROTO_RX_QUEUE_SIZE];
-    volatile uint16_t head; /* next write; written only by the producer (UART ISR) */
-    volatile uint16_t tail; /* next read; written only by the consumer (main loop) */
+    volatile uint16_t *entry; /* size entries */
+    uint16_t mask;            /* size - 1 */
+    volatile uint16_t head;   /* next write; written only by the producer (ISR) */
+    volatile uint16_t tail;   /* next read; written only by the consumer (main loop) */
+    volatile uint16_t lost_at; /* where the first lost entry would have gone: written by the
+                                  producer only while lost is 0 */
+    volatile uint8_t lost;    /* set by the producer on a loss, cleared by the consumer once
+                                 it has reported it */
 } proto_queue_t;
 
-/* Empty the queue (at initialisation, before the ISR is enabled). */
-void proto_queue_init(proto_queue_t *q);
-/* Producer side. Returns 1 if stored, 0 if the queue was full (the entry is dropped). */
+/* Empty the queue over storage[size] (at initialisation, before the ISR is enabled); size
+ * must pass PROTO_QUEUE_SIZE_OK. */
+void proto_queue_init(proto_queue_t *q, volatile uint16_t *storage, uint16_t size);
+/* Producer side. Returns 1 if stored, 0 if the queue was full (the entry is lost, and the
+ * loss will be reported by proto_queue_get). */
 uint8_t proto_queue_put(proto_queue_t *q, uint16_t entry);
-/* Consumer side. Returns 1 and the oldest entry, or 0 when empty. */
+/* Consumer side. Returns 1 and the oldest entry, or 0 when empty. Where entries were lost it
+ * returns PROTO_Q_FAULT_ENTRY(ST_RX_QUEUE_OVERFLOW) once: after every entry queued before the
+ * loss, before those queued once the consumer had made room again. */
 uint8_t proto_queue_get(proto_queue_t *q, uint16_t *entry);
 
 /* ------------------------------------------------------------------ layer 3: receiver */
@@ -64,6 +84,11 @@ enum proto_rx_state {
 #define PROTO_RX_NONE 0
 #define PROTO_RX_PACKET 1
 
+/* The receiver frames every packet whole (CmdLen up to max_rx_buff, the checksum over all of
+ * it) whatever the size of its data storage, which the node chooses: data[] keeps the first
+ * `cap` data bytes and `n` counts them all, so a packet longer than the storage is still
+ * framed and checked exactly like any other, and layer 4 refuses it (buffer_overflow, -8,
+ * proto_dispatch). A receiver of every packet gives it PROTO_MAX_DATA bytes. */
 typedef struct {
     uint8_t state;  /* enum proto_rx_state */
     uint8_t id;     /* of the packet being received / just completed */
@@ -72,11 +97,17 @@ typedef struct {
     uint8_t n;      /* data bytes received so far; the data length once complete */
     uint8_t sum;    /* running checksum */
     uint8_t ticks;  /* 1 ms ticks since the last byte while a packet is open */
-    uint8_t data[PROTO_MAX_DATA];
+    uint8_t cap;    /* bytes of data[] (at most PROTO_MAX_DATA) */
+    uint8_t *data;  /* the first min(n, cap) data bytes */
 } proto_rx_t;
 
-/* Reset to IDLE. */
+/* Give the receiver its data storage (once, before the first byte) and reset it to IDLE; cap
+ * is clamped to PROTO_MAX_DATA. */
+void proto_rx_setup(proto_rx_t *rx, uint8_t *data, uint8_t cap);
+/* Reset to IDLE (the storage stays). */
 void proto_rx_init(proto_rx_t *rx);
+/* 1 when every data byte of the packet just completed is in data[] (n <= cap). */
+uint8_t proto_rx_whole(const proto_rx_t *rx);
 /* Feed one byte. On PROTO_RX_PACKET, id/cmd/n/data describe the packet until the next feed. */
 int8_t proto_rx_byte(proto_rx_t *rx, uint8_t b);
 /* Feed one 1 ms tick: PROTO_RX_NONE, or ST_TIMEOUT when an open packet times out. */
@@ -99,8 +130,9 @@ typedef struct {
     proto_handler_t run;  /* NULL: validate only (the host decoder's node mode) */
 } proto_command_t;
 
-/* Look the packet up in table[count]: ST_UNKNOWN_COMMAND, ST_PARSE_INCOMPLETE, or run it and
- * return ST_OK. */
+/* Look the packet up in table[count]: ST_UNKNOWN_COMMAND, ST_PARSE_INCOMPLETE (a data length
+ * not the command's), ST_BUFFER_OVERFLOW (more data than the receiver's storage keeps: a
+ * command of any length, longer than this node takes), or run it and return ST_OK. */
 int8_t proto_dispatch(const proto_command_t *table, uint8_t count, const proto_rx_t *pkt);
 
 /* ------------------------------------------------------------------ latched status */
@@ -130,32 +162,31 @@ typedef struct {
     proto_rx_t rx;
     volatile uint8_t ticks_counted; /* written only by the tick ISR */
     uint8_t ticks_applied;          /* written only by the main loop */
-    volatile uint8_t rx_lost;       /* set by the RX ISR when the queue was full, cleared by
-                                       proto_port_poll when it reports ST_RX_QUEUE_OVERFLOW */
-    volatile uint16_t lost_at;      /* where in the queue the first lost entry would have
-                                       gone: written by the RX ISR only while rx_lost is 0 */
     uint8_t id;                     /* this node's ID on this port */
-    const proto_command_t *table;
     uint8_t count;
+    const proto_command_t *table;
     int16_t status_offset;          /* 0, or PROTO_SUPERVISOR_UART2_OFFSET */
     proto_status_t *status;
 } proto_port_t;
 
-/* Set up a port; table/count is the node's command table. */
+/* Set up a port; table/count is the node's command table, queue[queue_size] the storage of
+ * its layer-2 queue (PROTO_QUEUE_SIZE_OK), data[data_size] that of its receiver (at least the
+ * longest fixed-length request of the table). */
 void proto_port_init(proto_port_t *p, uint8_t id, const proto_command_t *table, uint8_t count,
-                     int16_t status_offset, proto_status_t *status);
-/* RX ISR: queue a received byte; on a full queue the byte is lost and rx_lost set, which
- * proto_port_poll reports as ST_RX_QUEUE_OVERFLOW after the entries queued before it. */
+                     int16_t status_offset, proto_status_t *status, volatile uint16_t *queue,
+                     uint16_t queue_size, uint8_t *data, uint8_t data_size);
+/* RX ISR: queue a received byte; on a full queue the byte is lost, which proto_port_poll
+ * reports as ST_RX_QUEUE_OVERFLOW after the entries queued before it. */
 void proto_port_isr_byte(proto_port_t *p, uint8_t b);
 /* RX ISR: queue a line fault (ST_FRAMING or ST_OVERRUN); on a full queue it is lost like a
- * byte (rx_lost). */
+ * byte. */
 void proto_port_isr_fault(proto_port_t *p, int8_t code);
 /* Tick ISR: count one 1 ms tick. */
 void proto_port_isr_tick(proto_port_t *p);
-/* Main loop: run layers 3 and 4 on everything queued, reporting a queue overflow where it
- * happened (after the entries queued before the loss, before those queued after it, which
- * keep arriving while the loop drains the queue), then apply the pending ticks; every error
- * is latched in *status as code + status_offset. */
+/* Main loop: run layers 3 and 4 on everything queued, a queue overflow where it happened
+ * (after the entries queued before the loss, before those queued after it, which keep
+ * arriving while the loop drains the queue), then apply the pending ticks; every error is
+ * latched in *status as code + status_offset. */
 void proto_port_poll(proto_port_t *p);
 
 #endif /* PROTO_H */

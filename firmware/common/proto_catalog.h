@@ -13,7 +13,6 @@
 #define PROTO_STARTUP_ID '9'
 #define PROTO_SUPERVISOR_ID '1'
 #define PROTO_ASSIGNABLE_IDS "12345678"
-#define PROTO_RX_QUEUE_SIZE 128
 #define PROTO_BAUD 57600UL
 #define PROTO_XTAL_HZ 7372800UL
 #define PROTO_FCY_HZ 29491200UL
@@ -125,6 +124,13 @@
     X(READ_STATUS, 'e', 0, 2) \
     /* end of MC_COMMANDS */
 #define MC_COMMAND_COUNT 13
+/* The longest fixed-length request and reply data of the mc (bytes). */
+#define MC_REQ_LEN_MAX 6
+#define MC_REPLY_LEN_MAX 9
+/* Entries of each layer-2 RX queue of the mc (rx_queue_size), and the
+ * request data its receivers keep (rx_data_size; more is buffer_overflow). */
+#define PROTO_MC_RX_QUEUE_SIZE 128
+#define PROTO_MC_RX_DATA_SIZE 6
 
 /* Supervisor (dsODO, dsPIC30F3013): command letters and data lengths (bytes). */
 #define SUPERVISOR_READ_MEAN_CMD 'A'
@@ -212,5 +218,12 @@
     X(RESET, '*', 0, 0) \
     /* end of SUPERVISOR_COMMANDS */
 #define SUPERVISOR_COMMAND_COUNT 20
+/* The longest fixed-length request and reply data of the supervisor (bytes). */
+#define SUPERVISOR_REQ_LEN_MAX 12
+#define SUPERVISOR_REPLY_LEN_MAX 28
+/* Entries of each layer-2 RX queue of the supervisor (rx_queue_size), and the
+ * request data its receivers keep (rx_data_size; more is buffer_overflow). */
+#define PROTO_SUPERVISOR_RX_QUEUE_SIZE 16
+#define PROTO_SUPERVISOR_RX_DATA_SIZE 12
 
 #endif /* PROTO_CATALOG_H */

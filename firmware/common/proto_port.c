@@ -5,14 +5,13 @@
 #include "proto.h"
 
 void proto_port_init(proto_port_t *p, uint8_t id, const proto_command_t *table, uint8_t count,
-                     int16_t status_offset, proto_status_t *status)
+                     int16_t status_offset, proto_status_t *status, volatile uint16_t *queue,
+                     uint16_t queue_size, uint8_t *data, uint8_t data_size)
 {
-    proto_queue_init(&p->q);
-    proto_rx_init(&p->rx);
+    proto_queue_init(&p->q, queue, queue_size);
+    proto_rx_setup(&p->rx, data, data_size);
     p->ticks_counted = 0;
     p->ticks_applied = 0;
-    p->rx_lost = 0;
-    p->lost_at = 0;
     p->id = id;
     p->table = table;
     p->count = count;
@@ -20,33 +19,22 @@ void proto_port_init(proto_port_t *p, uint8_t id, const proto_command_t *table, 
     p->status = status;
 }
 
-/* The queue was full: remember where the gap is (the first loss only, until reported). */
-static void isr_lost(proto_port_t *p)
-{
-    if (!p->rx_lost) {
-        p->lost_at = p->q.head;
-        p->rx_lost = 1;
-    }
-}
-
+/* A full queue loses the entry; the queue itself remembers where (proto_queue.c) and hands
+ * the loss to proto_port_poll as an rx_queue_overflow fault in its place. */
 void proto_port_isr_byte(proto_port_t *p, uint8_t b)
 {
-    if (!proto_queue_put(&p->q, b)) {
-        isr_lost(p);
-    }
+    (void)proto_queue_put(&p->q, b);
 }
 
 void proto_port_isr_fault(proto_port_t *p, int8_t code)
 {
-    if (!proto_queue_put(&p->q, PROTO_Q_FAULT_ENTRY(code))) {
-        isr_lost(p);
-    }
+    (void)proto_queue_put(&p->q, PROTO_Q_FAULT_ENTRY(code));
 }
 
 void proto_port_isr_tick(proto_port_t *p)
 {
     /* Free-running: wraps after 256 ticks, far beyond any main-loop latency that leaves the
-     * queue intact (128 bytes at 57600 baud arrive in 22 ms). */
+     * queue intact. */
     p->ticks_counted++;
 }
 
@@ -80,17 +68,8 @@ void proto_port_poll(proto_port_t *p)
     uint16_t entry;
     uint8_t due;
 
-    for (;;) {
-        /* The loss happened after every entry that was in the queue when it filled up and
-         * before those the ISR queued once this loop made room: report it when the read
-         * index reaches the gap (rx_lost is read first: lost_at is valid once it is set). */
-        if (p->rx_lost && p->q.tail == p->lost_at) {
-            p->rx_lost = 0;
-            port_latch(p, proto_rx_fault(&p->rx, ST_RX_QUEUE_OVERFLOW));
-        }
-        if (!proto_queue_get(&p->q, &entry)) {
-            break;
-        }
+    /* A loss comes out of the queue as a fault entry where it happened. */
+    while (proto_queue_get(&p->q, &entry)) {
         port_feed(p, entry);
     }
     due = (uint8_t)(p->ticks_counted - p->ticks_applied);

@@ -1,29 +1,36 @@
 /*
  * Layer 2: the circular RX queue between the UART RX ISR (producer) and the main loop
- * (consumer). One slot stays free so that head == tail means empty without a shared count:
- * each index is written by one side only, and a 16-bit store is atomic on the dsPIC, so no
- * interrupt masking is needed.
+ * (consumer), over storage the node sizes. One slot stays free so that head == tail means
+ * empty without a shared count: each index is written by one side only, and a 16-bit store
+ * is atomic on the dsPIC, so no interrupt masking is needed.
+ *
+ * A full queue loses the entry. The producer remembers where the first loss happened
+ * (lost_at, then lost); the consumer reports it when its read index gets there, as one
+ * rx_queue_overflow fault entry, and only then clears `lost` (lost_at is valid once lost is
+ * seen set, and the producer does not touch either while lost is set).
  */
 #include "proto.h"
 
-#if (PROTO_RX_QUEUE_SIZE & (PROTO_RX_QUEUE_SIZE - 1)) != 0 || PROTO_RX_QUEUE_SIZE < 2
-#error "PROTO_RX_QUEUE_SIZE must be a power of two: the indices wrap with a mask"
-#endif
-
-#define QUEUE_MASK ((uint16_t)(PROTO_RX_QUEUE_SIZE - 1))
-
-void proto_queue_init(proto_queue_t *q)
+void proto_queue_init(proto_queue_t *q, volatile uint16_t *storage, uint16_t size)
 {
+    q->entry = storage;
+    q->mask = (uint16_t)(size - 1u);
     q->head = 0;
     q->tail = 0;
+    q->lost_at = 0;
+    q->lost = 0;
 }
 
 uint8_t proto_queue_put(proto_queue_t *q, uint16_t entry)
 {
     uint16_t head = q->head;
-    uint16_t next = (uint16_t)((head + 1u) & QUEUE_MASK);
+    uint16_t next = (uint16_t)((head + 1u) & q->mask);
 
     if (next == q->tail) {
+        if (!q->lost) {
+            q->lost_at = head;
+            q->lost = 1;
+        }
         return 0;
     }
     q->entry[head] = entry;
@@ -36,10 +43,17 @@ uint8_t proto_queue_get(proto_queue_t *q, uint16_t *entry)
 {
     uint16_t tail = q->tail;
 
+    /* The loss happened after every entry that was in the queue when it filled up and before
+     * those the producer queued once this side made room (`lost` is read first). */
+    if (q->lost && tail == q->lost_at) {
+        q->lost = 0;
+        *entry = PROTO_Q_FAULT_ENTRY(ST_RX_QUEUE_OVERFLOW);
+        return 1;
+    }
     if (tail == q->head) {
         return 0;
     }
     *entry = q->entry[tail];
-    q->tail = (uint16_t)((tail + 1u) & QUEUE_MASK);
+    q->tail = (uint16_t)((tail + 1u) & q->mask);
     return 1;
 }

@@ -6,8 +6,19 @@
  * The byte that reveals an error is consumed and the machine is IDLE again: there is no
  * back-tracking to look for a '@' inside the bad packet, which keeps the cost per byte
  * constant in the UART path.
+ *
+ * Framing does not depend on the data storage: a data byte beyond `cap` is summed and
+ * counted, not stored (layer 4 refuses such a packet), so every listener frames the same
+ * packets whatever it keeps of them.
  */
 #include "proto.h"
+
+void proto_rx_setup(proto_rx_t *rx, uint8_t *data, uint8_t cap)
+{
+    rx->data = data;
+    rx->cap = cap > PROTO_MAX_DATA ? (uint8_t)PROTO_MAX_DATA : cap;
+    proto_rx_init(rx);
+}
 
 void proto_rx_init(proto_rx_t *rx)
 {
@@ -49,7 +60,9 @@ int8_t proto_rx_byte(proto_rx_t *rx, uint8_t b)
         return PROTO_RX_NONE;
 
     case PROTO_RX_DATA:
-        rx->data[rx->n] = b;
+        if (rx->n < rx->cap) {
+            rx->data[rx->n] = b;
+        }
         rx->n++;
         rx->sum = (uint8_t)(rx->sum + b);
         if (rx->n == (uint8_t)(rx->len - 1u)) {
@@ -98,6 +111,11 @@ int8_t proto_rx_fault(proto_rx_t *rx, int8_t code)
 uint8_t proto_rx_open(const proto_rx_t *rx)
 {
     return (uint8_t)(rx->state != PROTO_RX_IDLE);
+}
+
+uint8_t proto_rx_whole(const proto_rx_t *rx)
+{
+    return (uint8_t)(rx->n <= rx->cap);
 }
 
 uint8_t proto_rx_for_node(const proto_rx_t *rx, uint8_t my_id)

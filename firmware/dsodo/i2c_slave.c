@@ -4,6 +4,12 @@
 #include "tx_ring.h"
 
 proto_port_t i2c_port;
+
+/* The port's layer-2 queue and its receiver's data: the catalogue's sizes for the supervisor
+ * (protocol/catalog.toml [nodes.supervisor]). */
+static volatile uint16_t rx_entries[PROTO_SUPERVISOR_RX_QUEUE_SIZE];
+static uint8_t rx_data[PROTO_SUPERVISOR_RX_DATA_SIZE];
+typedef char rx_queue_size_ok[PROTO_QUEUE_SIZE_OK(PROTO_SUPERVISOR_RX_QUEUE_SIZE) ? 1 : -1];
 uint16_t i2c_overflows;
 
 static tx_ring_t tx;
@@ -18,7 +24,8 @@ void i2c_slave_init(void)
     tx_ring_init(&tx);
     i2c_overflows = 0;
     proto_port_init(&i2c_port, PROTO_SUPERVISOR_ID, supervisor_commands,
-                    SUPERVISOR_COMMAND_COUNT, PROTO_SUPERVISOR_I2C_OFFSET, &odo_status);
+                    SUPERVISOR_COMMAND_COUNT, PROTO_SUPERVISOR_I2C_OFFSET, &odo_status, rx_entries,
+                    PROTO_SUPERVISOR_RX_QUEUE_SIZE, rx_data, sizeof rx_data);
 
     I2CCON = 0;
     I2CADD = PROTO_SUPERVISOR_I2C_ADDRESS;

@@ -18,7 +18,10 @@ static mc_request_t queue[MC_BUS_QUEUE];
 static uint8_t q_head, q_count;          /* main loop only */
 static tx_ring_t tx;
 static proto_queue_t rxq;                /* layer 2 of the return wire */
+static volatile uint16_t rxq_entries[MC_BUS_RX_QUEUE];
 static proto_rx_t rx;                    /* layer 3 */
+static uint8_t rx_data[MC_REPLY_LEN_MAX]; /* what it keeps of a reply */
+typedef char rx_queue_size_ok[PROTO_QUEUE_SIZE_OK(MC_BUS_RX_QUEUE) ? 1 : -1];
 static uint8_t line_id[MC_COUNT];
 static uint8_t state;
 static mc_request_t current;
@@ -67,8 +70,8 @@ void mc_bus_init(void)
     line_id[MC_RIGHT] = PROTO_STARTUP_ID;
     line_id[MC_LEFT] = PROTO_STARTUP_ID;
     tx_ring_init(&tx);
-    proto_queue_init(&rxq);
-    proto_rx_init(&rx);
+    proto_queue_init(&rxq, rxq_entries, MC_BUS_RX_QUEUE);
+    proto_rx_setup(&rx, rx_data, sizeof rx_data);
 
     CS1 = 0;
     CS2 = 0;

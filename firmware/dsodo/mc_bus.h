@@ -26,6 +26,7 @@
 #include "proto.h"
 
 #define MC_BUS_QUEUE 8u           /* a power of two */
+#define MC_BUS_RX_QUEUE 128u      /* layer-2 entries of the return wire (PROTO_QUEUE_SIZE_OK) */
 #define MC_NO_REPLY 0x00u         /* `answer` of a request nobody answers */
 #define MC_LINE(line) ((uint8_t)(1u << (line)))
 #define MC_BOTH ((uint8_t)(MC_LINE(MC_RIGHT) | MC_LINE(MC_LEFT)))

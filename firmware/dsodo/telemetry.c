@@ -5,13 +5,20 @@
 
 proto_port_t telemetry_port;
 
+/* The port's layer-2 queue and its receiver's data: the catalogue's sizes for the supervisor
+ * (protocol/catalog.toml [nodes.supervisor]). */
+static volatile uint16_t rx_entries[PROTO_SUPERVISOR_RX_QUEUE_SIZE];
+static uint8_t rx_data[PROTO_SUPERVISOR_RX_DATA_SIZE];
+typedef char rx_queue_size_ok[PROTO_QUEUE_SIZE_OK(PROTO_SUPERVISOR_RX_QUEUE_SIZE) ? 1 : -1];
+
 static tx_ring_t tx;
 
 void telemetry_init(void)
 {
     tx_ring_init(&tx);
     proto_port_init(&telemetry_port, PROTO_SUPERVISOR_ID, supervisor_commands,
-                    SUPERVISOR_COMMAND_COUNT, PROTO_SUPERVISOR_UART2_OFFSET, &odo_status);
+                    SUPERVISOR_COMMAND_COUNT, PROTO_SUPERVISOR_UART2_OFFSET, &odo_status, rx_entries,
+                    PROTO_SUPERVISOR_RX_QUEUE_SIZE, rx_data, sizeof rx_data);
 
     U2MODE = 0;
     U2STA = 0;

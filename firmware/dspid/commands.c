@@ -9,6 +9,12 @@
 proto_port_t mc_port;
 proto_status_t mc_status;
 
+/* The port's layer-2 queue and its receiver's data, the catalogue's sizes for the mc
+ * (rx_queue_size: 22 ms of line time at 57600 baud; rx_data_size: the longest request). */
+static volatile uint16_t rx_entries[PROTO_MC_RX_QUEUE_SIZE];
+static uint8_t rx_data[PROTO_MC_RX_DATA_SIZE];
+typedef char rx_queue_size_ok[PROTO_QUEUE_SIZE_OK(PROTO_MC_RX_QUEUE_SIZE) ? 1 : -1];
+
 #define DECLARE_HANDLER(name, letter, req_len, reply_len) \
     static void on_##name(const proto_rx_t *pkt);
 MC_COMMANDS(DECLARE_HANDLER)
@@ -27,7 +33,7 @@ void commands_init(void)
 {
     mc_status.code = ST_OK;
     proto_port_init(&mc_port, PROTO_STARTUP_ID, commands_check_only, MC_COMMAND_COUNT, 0,
-                    &mc_status);
+                    &mc_status, rx_entries, PROTO_MC_RX_QUEUE_SIZE, rx_data, sizeof rx_data);
 }
 
 void commands_enable(void)

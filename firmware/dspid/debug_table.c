@@ -30,7 +30,7 @@ const debug_var_t debug_vars[] = {
     {"ki", &control.ki, DBG_I16},
     {"kd", &control.kd, DBG_I16},
     {"tx_dropped", &uart1_tx_dropped, DBG_U16},
-    {"rx_lost", &mc_port.rx_lost, DBG_U8},
+    {"rx_lost", &mc_port.q.lost, DBG_U8},
     {"rx_head", &mc_port.q.head, DBG_U16},
     {"rx_tail", &mc_port.q.tail, DBG_U16},
 };

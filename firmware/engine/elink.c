@@ -328,7 +328,7 @@ static void req_host(engine_t *e, rd_t *r)
         h->lines[i].cs_pin = cs[0] ? pin_of(e, n, cs) : NULL;
         h->lines[i].txen_pin = txen[0] ? pin_of(e, n, txen) : NULL;
     }
-    proto_rx_init(&h->rx);
+    proto_rx_setup(&h->rx, h->rx_data, sizeof h->rx_data);
     e->has_host = !r->bad;
 }
 

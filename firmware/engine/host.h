@@ -73,6 +73,7 @@ typedef struct host {
     uint32_t poll_seq;
     uint64_t polls_skipped;
     proto_rx_t rx;
+    uint8_t rx_data[PROTO_MAX_DATA]; /* what rx keeps of a reply: all of it */
     uint64_t rx_ms;       /* ms ticks applied to rx */
 } host_t;
 

@@ -52,7 +52,7 @@ void mcemu_init(mcemu_t *m, const char *name, const mcemu_params_t *p, const mce
     m->id = p->start_id;
     m->enabled = !p->wait_for_cs;
     m->speed_scale = 1.0;
-    proto_rx_init(&m->rx);
+    proto_rx_setup(&m->rx, m->rx_data, sizeof m->rx_data);
 }
 
 /* ------------------------------------------------------------------ small helpers */

@@ -116,6 +116,7 @@ typedef struct mcemu {
 
     /* The protocol. */
     proto_rx_t rx;
+    uint8_t rx_data[PROTO_MAX_DATA]; /* what rx keeps: every request */
     uint8_t id;
     uint8_t enabled;
     int16_t status;            /* latched, read and cleared by `e` */

@@ -1,7 +1,8 @@
 /*
  * libFuzzer harness: one node's UART port through its real entry points (proto_port_isr_byte,
  * _isr_fault, _isr_tick from the "ISR", proto_port_poll from the "main loop"), with the main
- * loop starved on demand so the 128-entry layer-2 queue overflows. A small model of layer 2
+ * loop starved on demand so the layer-2 queue (the node's rx_queue_size) overflows, and the
+ * node's receiver keeping its rx_data_size of a packet. A small model of layer 2
  * (docs/protocol.md: entries in order, a full queue loses the entry and reports -11 after the
  * queued ones, ticks applied after the queue) turns the input into the sequence layer 3 must
  * see; rx_model.c judges that sequence. Properties: after every poll the latched status is
@@ -38,6 +39,10 @@ static size_t ntaken;
 
 static proto_status_t status;
 static proto_port_t port;
+static volatile uint16_t port_queue[PROTO_MC_RX_QUEUE_SIZE > PROTO_SUPERVISOR_RX_QUEUE_SIZE
+                                        ? PROTO_MC_RX_QUEUE_SIZE
+                                        : PROTO_SUPERVISOR_RX_QUEUE_SIZE];
+static uint8_t port_data[PROTO_MAX_DATA];
 
 /* The read-status command of both nodes: the property checks what it returned. */
 static void on_read_status(const proto_rx_t *pkt)
@@ -111,6 +116,7 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
     uint8_t open_at_end;
     int16_t latched = 0;
     uint8_t status_cmd;
+    uint16_t queue_size;
 
     if (size > FUZZ_MAX_INPUT) {
         return 0;
@@ -124,13 +130,17 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
     ntaken = 0;
     status.code = ST_OK;
     status_cmd = cfg.node == FUZZ_NODE_MC ? MC_READ_STATUS_CMD : SUPERVISOR_READ_STATUS_CMD;
+    /* the node's own sizes: its queue (rx_queue_size) and what its receiver keeps */
+    queue_size = fuzz_node_queue_size(cfg.node);
     if (cfg.node == FUZZ_NODE_MC) {
         proto_port_init(&port, cfg.id, mc_table, (uint8_t)(sizeof mc_table / sizeof mc_table[0]),
-                        cfg.status_offset, &status);
+                        cfg.status_offset, &status, port_queue, queue_size, port_data,
+                        fuzz_node_data_size(cfg.node));
     } else {
         proto_port_init(&port, cfg.id, supervisor_table,
                         (uint8_t)(sizeof supervisor_table / sizeof supervisor_table[0]),
-                        cfg.status_offset, &status);
+                        cfg.status_offset, &status, port_queue, queue_size, port_data,
+                        fuzz_node_data_size(cfg.node));
     }
 
     for (i = 0; i < n; i++) {
@@ -139,7 +149,7 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
         switch (t->kind) {
         case FUZZ_TOK_BYTE:
         case FUZZ_TOK_FAULT:
-            if (m.pending < PROTO_RX_QUEUE_SIZE - 1u) {
+            if (m.pending < queue_size - 1u) {
                 m.pending++;
                 queued_mark[i] = 1;
             } else {

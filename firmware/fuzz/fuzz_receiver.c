@@ -28,6 +28,7 @@ typedef struct {
     const proto_command_t *table;
     uint8_t count;
     proto_rx_t rx;
+    uint8_t rx_data[PROTO_MAX_DATA]; /* rx keeps the node's rx_data_size of it */
     uint32_t pos;     /* offset of the next byte */
     uint32_t start;   /* offset of the open packet's '@' */
     size_t nevents;
@@ -61,11 +62,12 @@ static void check_reencode(const proto_rx_t *rx)
     uint8_t out[PROTO_MAX_PACKET];
     uint8_t n = proto_encode(out, rx->id, rx->cmd, rx->data, rx->n);
     proto_rx_t again;
+    uint8_t again_data[PROTO_MAX_DATA];
     int8_t r = PROTO_RX_NONE;
     uint8_t i;
 
     FUZZ_CHECK(n == (uint8_t)(rx->n + 5u), "proto_encode length is data + 5");
-    proto_rx_init(&again);
+    proto_rx_setup(&again, again_data, sizeof again_data);
     for (i = 0; i < n; i++) {
         r = proto_rx_byte(&again, out[i]);
         FUZZ_CHECK(i + 1u == n || r == PROTO_RX_NONE, "re-encoded packet decides early");
@@ -95,7 +97,11 @@ static void feed_byte(firmware_t *fw, size_t tok, uint8_t b)
     if (r == PROTO_RX_PACKET) {
         FUZZ_CHECK(was_open, "a packet from a single byte");
         FUZZ_CHECK(fw->rx.n + 1u == fw->rx.len, "packet data count is not CmdLen - 1");
-        check_reencode(&fw->rx);
+        if (proto_rx_whole(&fw->rx)) {
+            check_reencode(&fw->rx); /* a node refuses the others at layer 4 (-8) */
+        } else {
+            FUZZ_CHECK(fw->table != NULL, "a sniffer keeps every packet whole");
+        }
         if (fw->table != NULL) {
             if (!proto_rx_for_node(&fw->rx, fw->cfg->id)) {
                 return;
@@ -135,7 +141,7 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
         fw.table = supervisor_table;
         fw.count = (uint8_t)(sizeof supervisor_table / sizeof supervisor_table[0]);
     }
-    proto_rx_init(&fw.rx);
+    proto_rx_setup(&fw.rx, fw.rx_data, fuzz_node_data_size(cfg.node));
 
     for (i = 0; i < n; i++) {
         const fuzz_tok_t *t = &tokens[i];

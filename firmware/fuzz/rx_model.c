@@ -34,6 +34,23 @@ static const int8_t *node_lengths(uint8_t node)
     return tables[node < 3u ? node : 0u];
 }
 
+uint8_t fuzz_node_data_size(uint8_t node)
+{
+    if (node == FUZZ_NODE_MC) {
+        return PROTO_MC_RX_DATA_SIZE;
+    }
+    if (node == FUZZ_NODE_SUPERVISOR) {
+        return PROTO_SUPERVISOR_RX_DATA_SIZE;
+    }
+    return PROTO_MAX_DATA;
+}
+
+uint16_t fuzz_node_queue_size(uint8_t node)
+{
+    return node == FUZZ_NODE_SUPERVISOR ? PROTO_SUPERVISOR_RX_QUEUE_SIZE
+                                        : PROTO_MC_RX_QUEUE_SIZE;
+}
+
 #define CODE_CASE(name, code, text) case (code):
 
 int fuzz_code_known(int code)
@@ -89,6 +106,10 @@ static void deliver(sink_t *s, const fuzz_config_t *cfg, const int8_t *len_of, u
         }
         if (len_of[cmd] != PROTO_LEN_ANY && len_of[cmd] != (int8_t)ndata) {
             emit(s, FUZZ_EV_ERROR, ST_PARSE_INCOMPLETE, start, decided);
+            return;
+        }
+        if (ndata > fuzz_node_data_size(cfg->node)) {
+            emit(s, FUZZ_EV_ERROR, ST_BUFFER_OVERFLOW, start, decided); /* more than it keeps */
             return;
         }
     }

@@ -32,6 +32,12 @@ typedef struct {
 size_t rx_model_run(const fuzz_config_t *cfg, const fuzz_tok_t *tok, size_t n,
                     fuzz_event_t *ev, size_t max, uint8_t *open_at_end);
 
+/* The request data a node's receiver keeps (the catalogue's rx_data_size; PROTO_MAX_DATA for
+ * the sniffer) and the entries of its layer-2 queues (rx_queue_size; the mc's for the
+ * sniffer). */
+uint8_t fuzz_node_data_size(uint8_t node);
+uint16_t fuzz_node_queue_size(uint8_t node);
+
 /* 1 if code is a status code of the catalogue. */
 int fuzz_code_known(int code);
 

@@ -2,9 +2,10 @@
 #include "decode_session.h"
 
 void decode_session_init(decode_session_t *s, event_writer_t *out,
-                         const proto_command_t *table, uint8_t count, uint8_t node_id)
+                         const proto_command_t *table, uint8_t count, uint8_t node_id,
+                         uint8_t data_size)
 {
-    proto_rx_init(&s->rx);
+    proto_rx_setup(&s->rx, s->rx_data, table == NULL ? (uint8_t)PROTO_MAX_DATA : data_size);
     s->out = out;
     s->table = table;
     s->count = count;

@@ -14,6 +14,7 @@
 
 typedef struct {
     proto_rx_t rx;
+    uint8_t rx_data[PROTO_MAX_DATA];
     event_writer_t *out;
     const proto_command_t *table; /* NULL: sniffer, every framed packet is an event */
     uint8_t count;
@@ -28,9 +29,11 @@ typedef struct {
 #define DECODE_MAX_T_US 1000000000000000000ULL
 
 /* Start a session at offset 0 and time 0. table == NULL decodes as a sniffer; otherwise as
- * the node node_id with that command table (layer 4). */
+ * the node node_id with that command table (layer 4), whose receiver keeps data_size bytes of
+ * request data (the node's rx_data_size; a sniffer keeps PROTO_MAX_DATA). */
 void decode_session_init(decode_session_t *s, event_writer_t *out,
-                         const proto_command_t *table, uint8_t count, uint8_t node_id);
+                         const proto_command_t *table, uint8_t count, uint8_t node_id,
+                         uint8_t data_size);
 /* Bytes delivered by the line. */
 void decode_bytes(decode_session_t *s, const uint8_t *b, size_t n);
 /* One byte received with a framing error: dropped, but it has an offset. */

@@ -139,9 +139,10 @@ typedef struct {
 static void run(const stream_t *s, result_t *res)
 {
     static proto_rx_t rx;
+    static uint8_t rx_data[PROTO_MAX_DATA];
     double start;
 
-    proto_rx_init(&rx);
+    proto_rx_setup(&rx, rx_data, sizeof rx_data);
     res->bytes = 0;
     res->packets = 0;
     res->errors = 0;

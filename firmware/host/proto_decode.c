@@ -297,16 +297,17 @@ int main(int argc, char **argv)
     decode_session_t s;
     const proto_command_t *table = NULL;
     uint8_t count = 0;
+    uint8_t keep = PROTO_MAX_DATA;
     int rc = parse_args(argc, argv, &o);
 
     if (rc != 0) {
         return rc;
     }
-    if (o.node != NULL && !node_table(o.node, &table, &count)) {
+    if (o.node != NULL && !node_table(o.node, &table, &count, &keep)) {
         return usage_error("--node must be mc or supervisor, not '%s'", o.node);
     }
     event_writer_init(&writer, stdout_sink, NULL, o.timed);
-    decode_session_init(&s, &writer, table, count, o.id_byte);
+    decode_session_init(&s, &writer, table, count, o.id_byte, keep);
 
     if (o.hex != NULL) {
         rc = run_hex(&s, o.hex);

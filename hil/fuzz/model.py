@@ -49,7 +49,8 @@ TICK_NS = int(_C["tick_us"]) * US
 TIMEOUT_TICKS = int(_C["rx_timeout_ticks"])
 HEARTBEAT_PERIOD_NS = int(_C["heartbeat_period_us"]) * US
 HEARTBEAT_LOST_MS = int(_C["heartbeat_lost_ms"])
-QUEUE_ENTRIES = int(_C["rx_queue_size"]) - 1  # one slot stays free (proto_queue.c)
+# dsPID's layer-2 queue, the catalogue's size for the mc; one slot stays free (proto_queue.c)
+QUEUE_ENTRIES = _CAT.nodes["mc"].rx_queue_size - 1
 UART_FIFO = 4  # dsPIC30F UART receive FIFO depth
 CODE = {s.name: s.code for s in _CAT.statuses}
 

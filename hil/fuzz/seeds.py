@@ -92,19 +92,25 @@ def encode_vector(vector: dict, tick_us: int) -> bytes:
 
 
 def _starvation_seeds() -> dict[str, bytes]:
-    """The port harness' own seeds: bursts into a starved main loop, around the queue size."""
-    size = int(default().constants["rx_queue_size"])
-    status = bytes.fromhex("40316501d6")  # '@' '1' 'e' 01 sum: read status
-    halt = bytes.fromhex("40314801b9")
+    """The port harness' own seeds: bursts into a starved main loop, around each node's queue
+    size (the catalogue's rx_queue_size per node)."""
+    cat = default()
     seeds = {}
-    for n in (size - 2, size - 1, size, size + 9):
-        burst = (halt * (n // len(halt) + 1))[:n]
-        seeds[f"starve_burst_{n}"] = (
-            bytes((config_byte("mc", "1"), ESC, OP_STARVE))
-            + escape(burst)
-            + bytes((ESC, OP_FEED))
-            + status
-        )
+    for node, node_id, burst_hex, status_hex in (
+        ("mc", "1", "40314801b9", "40316501d6"),  # '@' '1' 'H' 01 sum (halt); read status
+        ("supervisor", "1", "40314101b3", "40316501d6"),  # read mean; read status
+    ):
+        size = cat.nodes[node].rx_queue_size
+        halt, status = bytes.fromhex(burst_hex), bytes.fromhex(status_hex)
+        prefix = "" if node == "mc" else f"{node}_"
+        for n in (size - 2, size - 1, size, size + 9):
+            burst = (halt * (n // len(halt) + 1))[:n]
+            seeds[f"starve_burst_{prefix}{n}"] = (
+                bytes((config_byte(node, node_id), ESC, OP_STARVE))
+                + escape(burst)
+                + bytes((ESC, OP_FEED))
+                + status
+            )
     seeds["starve_across_timeout"] = (
         bytes((config_byte("mc", "1"), ESC, OP_STARVE)) + b"@1" + ticks(7) + bytes((ESC, OP_FEED))
     )

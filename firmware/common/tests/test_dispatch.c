@@ -24,20 +24,28 @@ static const proto_command_t table[] = {
 #define TABLE_COUNT ((uint8_t)(sizeof table / sizeof table[0]))
 
 static proto_rx_t pkt;
+static uint8_t pkt_data[PROTO_MAX_DATA];
 
-static void make_packet(uint8_t cmd, uint8_t n)
+/* A packet as a receiver with cap bytes of storage completes it. */
+static void make_packet_kept(uint8_t cmd, uint8_t n, uint8_t cap)
 {
     uint8_t i;
 
     memset(&pkt, 0, sizeof pkt);
+    proto_rx_setup(&pkt, pkt_data, cap);
     pkt.id = '1';
     pkt.cmd = cmd;
     pkt.n = n;
-    for (i = 0; i < n; i++) {
+    for (i = 0; i < n && i < pkt.cap; i++) {
         pkt.data[i] = (uint8_t)(0xa0u + i);
     }
     calls = 0;
     seen = NULL;
+}
+
+static void make_packet(uint8_t cmd, uint8_t n)
+{
+    make_packet_kept(cmd, n, PROTO_MAX_DATA);
 }
 
 static void test_dispatch_runs_handler_with_the_packet(void)
@@ -85,6 +93,23 @@ static void test_len_any_accepts_every_length(void)
     }
 }
 
+static void test_more_data_than_the_receiver_keeps_is_minus_8_and_runs_nothing(void)
+{
+    make_packet_kept('z', 4, 4);
+    CHECK_EQ(proto_dispatch(table, TABLE_COUNT, &pkt), ST_OK);
+    CHECK_EQ(calls, 1);
+    make_packet_kept('z', 5, 4);
+    CHECK_EQ(proto_dispatch(table, TABLE_COUNT, &pkt), ST_BUFFER_OVERFLOW);
+    make_packet_kept('z', PROTO_MAX_DATA, 0);
+    CHECK_EQ(proto_dispatch(table, TABLE_COUNT, &pkt), ST_BUFFER_OVERFLOW);
+    CHECK_EQ(calls, 0);
+    /* a wrong length is -9 first, whatever the storage */
+    make_packet_kept('W', 3, 2);
+    CHECK_EQ(proto_dispatch(table, TABLE_COUNT, &pkt), ST_PARSE_INCOMPLETE);
+    make_packet_kept('W', 2, 2);
+    CHECK_EQ(proto_dispatch(table, TABLE_COUNT, &pkt), ST_OK);
+}
+
 static void test_null_handler_validates_only(void)
 {
     make_packet('V', 0);
@@ -123,6 +148,7 @@ void run_dispatch_tests(void)
     RUN_TEST(test_lowercase_letter_is_a_different_command);
     RUN_TEST(test_wrong_data_length_is_minus_9_and_runs_nothing);
     RUN_TEST(test_len_any_accepts_every_length);
+    RUN_TEST(test_more_data_than_the_receiver_keeps_is_minus_8_and_runs_nothing);
     RUN_TEST(test_null_handler_validates_only);
     RUN_TEST(test_empty_table_knows_no_command);
     RUN_TEST(test_catalog_table_accepts_each_mc_request_length_only);

@@ -6,7 +6,8 @@
 #include "unit_test.h"
 
 #define MY_ID '1'
-#define CAPACITY (PROTO_RX_QUEUE_SIZE - 1)
+#define QUEUE_SIZE 128u
+#define CAPACITY ((int)QUEUE_SIZE - 1)
 
 static int calls;
 static uint8_t seen_cmd;
@@ -17,6 +18,8 @@ static int16_t status_when_called;
 
 static proto_status_t status;
 static proto_port_t port;
+static volatile uint16_t queue[QUEUE_SIZE];
+static uint8_t port_data[PROTO_MAX_DATA];
 
 static void record(const proto_rx_t *pkt)
 {
@@ -57,7 +60,7 @@ static void setup(int16_t status_offset)
     status_when_called = 1;
     status.code = 0;
     proto_port_init(&port, MY_ID, table, (uint8_t)(sizeof table / sizeof table[0]),
-                    status_offset, &status);
+                    status_offset, &status, queue, QUEUE_SIZE, port_data, sizeof port_data);
 }
 
 static void isr_bytes(const uint8_t *b, size_t n)
@@ -150,13 +153,36 @@ static void test_dispatch_errors_are_latched(void)
     CHECK_EQ(calls, 0);
 }
 
+static void test_a_packet_longer_than_the_port_keeps_is_minus_8_plus_offset(void)
+{
+    static volatile uint16_t q16[16];
+    static uint8_t d2[2];
+    static const proto_command_t echo[] = {{'z', PROTO_LEN_ANY, record}, {'W', 2, record}};
+    static const uint8_t three[] = {1, 2, 3};
+
+    calls = 0;
+    status.code = 0;
+    proto_port_init(&port, MY_ID, echo, 2, -100, &status, q16, 16, d2, sizeof d2);
+    isr_packet(MY_ID, 'z', three, 2);
+    proto_port_poll(&port);
+    CHECK_EQ(calls, 1);
+    isr_packet(MY_ID, 'z', three, 3);
+    proto_port_poll(&port);
+    CHECK_EQ(calls, 1);
+    CHECK_EQ(proto_status_take(&status), ST_BUFFER_OVERFLOW - 100);
+    isr_packet(MY_ID, 'W', speed_300, 2);
+    proto_port_poll(&port);
+    CHECK_EQ(calls, 2);
+    CHECK_EQ(proto_status_take(&status), ST_OK);
+}
+
 static void test_full_queue_reports_minus_11_after_the_queued_entries(void)
 {
     setup(0);
     isr_packet(MY_ID, 'H', NULL, 0);
     isr_strays(CAPACITY - 5);
     proto_port_isr_byte(&port, 'y'); /* no room: lost */
-    CHECK_EQ(port.rx_lost, 1);
+    CHECK_EQ(port.q.lost, 1);
     proto_port_poll(&port);
     CHECK_EQ(calls, 1);
     CHECK_EQ(status_when_called, ST_OK); /* the packet came before the loss */
@@ -360,4 +386,5 @@ void run_port_tests(void)
     RUN_TEST(test_status_offset_applies_to_every_latched_error);
     RUN_TEST(test_good_packet_with_offset_latches_nothing);
     RUN_TEST(test_handler_sees_errors_latched_before_its_packet);
+    RUN_TEST(test_a_packet_longer_than_the_port_keeps_is_minus_8_plus_offset);
 }

@@ -97,10 +97,13 @@ static void select_at(mcemu_t *m, uint64_t t, int level)
     mcemu_pin(m, MCEMU_IN_CS, t, level);
 }
 
-/* The reply captured from index `from`: framed with the firmware's receiver; 1 if whole. */
+/* The reply captured from index `from`: framed with the firmware's receiver; 1 if whole. The
+ * data of the last reply framed (the tests look at one at a time). */
+static uint8_t framed_data[PROTO_MAX_DATA];
+
 static int framed(unsigned from, proto_rx_t *rx)
 {
-    proto_rx_init(rx);
+    proto_rx_setup(rx, framed_data, sizeof framed_data);
     for (unsigned i = from; i < nsent; i++) {
         int r = proto_rx_byte(rx, sent[i].byte);
         if (r == PROTO_RX_PACKET)

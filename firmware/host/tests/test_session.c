@@ -14,12 +14,13 @@ static void start(int timed, const char *node, uint8_t id)
 {
     const proto_command_t *table = NULL;
     uint8_t count = 0;
+    uint8_t keep = PROTO_MAX_DATA;
     event_writer_t *w = capture_start(timed);
 
     if (node != NULL) {
-        node_table(node, &table, &count);
+        node_table(node, &table, &count, &keep);
     }
-    decode_session_init(&s, w, table, count, id);
+    decode_session_init(&s, w, table, count, id, keep);
 }
 
 static void feed_hex(const char *hex)
@@ -250,10 +251,10 @@ static void test_unknown_node_kind_has_no_table(void)
     const proto_command_t *table = NULL;
     uint8_t count = 0;
 
-    CHECK_EQ(node_table("dspid", &table, &count), 0);
-    CHECK_EQ(node_table("mc", &table, &count), 1);
+    CHECK_EQ(node_table("dspid", &table, &count, NULL), 0);
+    CHECK_EQ(node_table("mc", &table, &count, NULL), 1);
     CHECK_EQ(count, MC_COMMAND_COUNT);
-    CHECK_EQ(node_table("supervisor", &table, &count), 1);
+    CHECK_EQ(node_table("supervisor", &table, &count, NULL), 1);
     CHECK_EQ(count, SUPERVISOR_COMMAND_COUNT);
 }
 

@@ -11,7 +11,7 @@ static char err[256];
 
 static void start(void)
 {
-    decode_session_init(&s, capture_start(1), NULL, 0, 0);
+    decode_session_init(&s, capture_start(1), NULL, 0, 0, PROTO_MAX_DATA);
     err[0] = '\0';
 }
 
