@@ -1,18 +1,20 @@
 """Resource budgets of the firmwares against their chips (docs/xc16.md "Resource budgets").
 
-    python3 check16/budget.py [--json OUT.json] [--build DIR]
+    python3 check16/budget.py [--json OUT.json] [--build DIR] [--link-stack NAME BYTES]...
         --firmware NAME CHIP OBJECT... [--firmware NAME CHIP OBJECT...]
         [--ram-limit BYTES] [--flash-limit WORDS] [--cc avr-gcc] [--mcu atmega2560]
 
 From the avr-gcc objects of `make -C firmware check16` (16-bit int and pointers, as XC16) and
 the .su and .d files beside them (frames; the source and the headers it included), per
-firmware: static RAM (.data + .bss + .noinit + COMMON), a worst-case stack (main plus the
-deepest ISR of each interrupt priority level, frames rebuilt for the dsPIC), and a flash
-figure (instructions as dsPIC words, constants, vectors). All three are estimates made from
-AVR code by the rules in budget_model.py. Exit status 0 when every firmware fits, 1 when a
-budget is exceeded (the message names the firmware, the budget, by how much and the biggest
-contributors), 2 on bad input. Run it where the compiler ran (firmware/): the .d files name
-the sources relative to there.
+firmware: static RAM (.data + .bss + .noinit + COMMON, each variable laid out as XC16 lays it
+out on the dsPIC, from the types in the debug information), a worst-case stack (main plus the
+deepest ISR of each interrupt priority level, or of all of them when the sources turn nesting
+off with NSTDIS; frames rebuilt for the dsPIC), and a flash figure (instructions as dsPIC
+words, constants, vectors). The stack and flash are estimates made from AVR code by the rules
+in budget_model.py; a quarter of the stack estimate is kept free as a margin. Exit status 0
+when every firmware fits, 1 when a budget is exceeded (the message names the firmware, the
+budget, by how much and the biggest contributors), 2 on bad input. Run it where the compiler
+ran (firmware/): the .d files name the sources relative to there.
 """
 
 from __future__ import annotations
@@ -34,8 +36,10 @@ from budget_elf import (
     run_tool,
 )
 from budget_figures import Flash, Ram, flash, static_ram
-from budget_priorities import Priority, device_file, priorities
+from budget_layout import DspicLayout
+from budget_priorities import Priority, device_file, nesting, priorities
 from budget_stack import CallPath, StackEstimate, build, estimate
+from budget_types import DebugInfo
 
 FIRMWARE_DIR = Path(__file__).resolve().parent.parent
 DEVICES = FIRMWARE_DIR / "vmcu" / "devices"
@@ -52,17 +56,19 @@ class Result:
     stack: StackEstimate
     priorities: dict[str, Priority]
     flash: Flash
+    nesting_from: str = ""
+    link_stack: int = model.LINK_MIN_STACK  # the XC16 link's --stack for this firmware
     failures: list[str] = field(default_factory=list)
 
     @property
     def margin(self) -> int:
-        """RAM kept free for the estimates' errors."""
-        return model.ram_margin(self.chip)
+        """RAM kept free for the stack estimate's errors."""
+        return model.ram_margin(self.stack.worst)
 
     @property
     def stack_reserve(self) -> int:
-        """The RAM the stack needs: the estimate and the margin, at least the link's minimum."""
-        return max(self.stack.worst + self.margin, model.LINK_MIN_STACK)
+        """The RAM the stack needs: the estimate and the margin, at least the link's --stack."""
+        return max(self.stack.worst + self.margin, self.link_stack)
 
     @property
     def ram_need(self) -> int:
@@ -99,13 +105,16 @@ def analyse(name: str, chip: model.Chip, paths: list[Path], cc: str, mcu: str) -
     with tempfile.TemporaryDirectory() as tmp:
         elf = link_for_library(cc, mcu, [o.path for o in objects], Path(tmp) / f"{name}.elf")
         image = LinkedImage(elf, readelf, objdump, avr_return)
-    graph = build(objects, image, avr_return, readelf)
+    infos = {o.path: DebugInfo(readelf, o.path) for o in objects}
+    graph = build(objects, image, avr_return, readelf, infos)
     isrs = sorted(k for k in graph.entries if k != "main")
     headers = sorted({h for o in objects for h in o.headers})
-    prio = priorities(isrs, [o.source for o in objects], headers,
-                      device_file(DEVICES, chip.name))
-    return Result(name, chip, static_ram(objects), estimate(graph, prio), prio,
-                  flash(objects, library_routines(objects, image)))
+    sources = [o.source for o in objects]
+    prio = priorities(isrs, sources, headers, device_file(DEVICES, chip.name))
+    nested, nesting_from = nesting(sources)
+    layouts = {p: DspicLayout(i) for p, i in infos.items()}
+    return Result(name, chip, static_ram(objects, layouts), estimate(graph, prio, nested), prio,
+                  flash(objects, library_routines(objects, image)), nesting_from)
 
 
 def _rel(path: str, build_dir: Path) -> str:
@@ -123,7 +132,7 @@ def check(r: Result, build_dir: Path) -> None:
         r.failures.append(
             f"{r.name} does not fit the {r.chip.name}'s RAM: needs {r.ram_need} B (static "
             f"{r.ram.aligned} + stack {r.stack.worst} + margin {r.margin}"
-            + (f", raised to the link's --stack={model.LINK_MIN_STACK}"
+            + (f", raised to the link's --stack={r.link_stack}"
                if r.stack_reserve > r.stack.worst + r.margin else "")
             + f") of {r.chip.ram_bytes} B: over by {r.ram_need - r.chip.ram_bytes} B. "
             f"Biggest static data: {biggest}. Deepest stack: {r.stack.main.text()}"
@@ -144,20 +153,29 @@ def report(r: Result, build_dir: Path) -> str:
            f"{c.flash_bytes} B flash; data sheet {c.datasheet})"]
     out.append(f"  static RAM  {ram.avr} B in the AVR objects (.data {ram.data}, .bss {ram.bss}"
                + (f", .noinit {ram.noinit}" if ram.noinit else "")
-               + f", COMMON {ram.common}); {ram.aligned} B word-aligned as on the dsPIC")
+               + f", COMMON {ram.common}); {ram.aligned} B as XC16 lays them out on the dsPIC "
+               f"(+{ram.aligned - ram.avr} B of alignment)")
+    if ram.unlaid:
+        out.append("    no type in the debug information, counted word-aligned: "
+                   + ", ".join(_rel(u, build_dir) for u in ram.unlaid))
     for i, v in enumerate(ram.variables[:TOP]):
         label = "largest" if i == 0 else ""
         out.append(f"    {label:8} {v.size:5} B  {v.name} ({_rel(v.where, build_dir)})")
-    out.append(f"  stack       {st.worst} B worst case = main {st.main.bytes} + "
-               f"{len(st.levels)} nested interrupt level(s) "
-               f"{st.worst - st.main.bytes} (dsPIC frames estimated from the AVR's)")
+    if st.nested:
+        above = f"{len(st.levels)} nested interrupt level(s) {st.worst - st.main.bytes}"
+    else:
+        above = (f"the deepest interrupt {st.worst - st.main.bytes} (no nesting: NSTDIS = 1, "
+                 f"{_rel(r.nesting_from, build_dir)})")
+    out.append(f"  stack       {st.worst} B worst case = main {st.main.bytes} + {above} "
+               "(dsPIC frames estimated from the AVR's)")
     out.append(f"    main     {st.main.bytes:5} B  {st.main.text()}")
     for lv in st.levels:
         out.append(f"    IPL {lv.ipl}    {lv.path.bytes:5} B  {lv.path.text()}  "
                    f"(+{model.ISR_ENTRY} entry +{model.ISR_PROLOGUE} prologue)")
     free = c.ram_bytes - r.ram_need
-    out.append(f"  RAM         {ram.aligned} static + {st.worst} stack + {r.margin} margin"
-               + (f" (stack reserve raised to --stack={model.LINK_MIN_STACK})"
+    out.append(f"  RAM         {ram.aligned} static + {st.worst} stack + {r.margin} margin "
+               f"(a quarter of the stack)"
+               + (f", the stack's share raised to the link's --stack={r.link_stack}"
                   if r.stack_reserve > st.worst + r.margin else "")
                + f" = {r.ram_need} B of {c.ram_bytes}: "
                + (f"{free} B to spare" if free >= 0 else f"OVER by {-free} B"))
@@ -188,7 +206,8 @@ def as_json(results: list[Result], build_dir: Path) -> dict[str, object]:
             "dspic_return": model.DSPIC_RETURN, "dspic_lnk": model.DSPIC_LNK,
             "dspic_saved_max": model.DSPIC_SAVED_MAX, "isr_entry": model.ISR_ENTRY,
             "isr_prologue": model.ISR_PROLOGUE, "link_min_stack": model.LINK_MIN_STACK,
-            "ram_margin_fraction": model.RAM_MARGIN_FRACTION,
+            "stack_margin_fraction": model.STACK_MARGIN_FRACTION,
+            "min_margin": model.MIN_MARGIN,
             "vector_words": model.VECTOR_WORDS,
         },
         "firmwares": {
@@ -201,9 +220,11 @@ def as_json(results: list[Result], build_dir: Path) -> dict[str, object]:
                                      "bytes": v.size} for v in r.ram.variables[:TOP]],
                         "objects": [{"object": _rel(o, build_dir), "bytes": n}
                                     for o, n in r.ram.objects[:TOP]],
-                        "margin": r.margin, "need": r.ram_need,
+                        "margin": r.margin, "link_stack": r.link_stack,
+                        "need": r.ram_need,
                         "free": r.chip.ram_bytes - r.ram_need},
                 "stack": {"worst": r.stack.worst, "main": path(r.stack.main),
+                          "nested": r.stack.nested, "nesting_from": r.nesting_from,
                           "levels": [{"ipl": lv.ipl, "isr": lv.isr, **path(lv.path)}
                                      for lv in r.stack.levels],
                           "isrs": {n: {"bytes": p.bytes, "ipl": list(r.priorities[n].levels),
@@ -233,6 +254,10 @@ def parse_args(argv: list[str] | None) -> argparse.Namespace:
     ap.add_argument("--json", type=Path, help="write the figures here as JSON")
     ap.add_argument("--cc", default="avr-gcc", help="the check's compiler (its binutils beside)")
     ap.add_argument("--mcu", default="atmega2560", help="the check's -mmcu")
+    ap.add_argument("--link-stack", nargs=2, action="append", default=[],
+                    metavar=("NAME", "BYTES"),
+                    help="the firmware's XC16 link --stack (default "
+                         f"{model.LINK_MIN_STACK})")
     ap.add_argument("--ram-limit", type=int, help="check against this RAM instead of the chip's")
     ap.add_argument("--flash-limit", type=int,
                     help="check against this many instruction words instead of the chip's")
@@ -243,6 +268,11 @@ def main(argv: list[str] | None = None) -> int:
     """Compute, print and check every firmware's budgets."""
     args = parse_args(argv)
     try:
+        link_stack: dict[str, int] = {}
+        for name, value in args.link_stack:
+            if not value.isdigit() or int(value) <= 0:
+                raise BudgetError(f"--link-stack {name} {value}: give a positive number of bytes")
+            link_stack[name] = int(value)
         results = []
         for spec in args.firmware:
             if len(spec) < 3:
@@ -258,7 +288,12 @@ def main(argv: list[str] | None = None) -> int:
                     raise BudgetError(f"{what} must be a positive number")
             chip = model.Chip(chip.name, args.flash_limit or chip.flash_words,
                               args.ram_limit or chip.ram_bytes, chip.datasheet)
-            results.append(analyse(name, chip, [Path(o) for o in objs], args.cc, args.mcu))
+            r = analyse(name, chip, [Path(o) for o in objs], args.cc, args.mcu)
+            r.link_stack = link_stack.get(name, model.LINK_MIN_STACK)
+            results.append(r)
+        stray = sorted(set(link_stack) - {r.name for r in results})
+        if stray:
+            raise BudgetError(f"--link-stack for no --firmware: {', '.join(stray)}")
     except BudgetError as e:
         print(f"budget: {e}", file=sys.stderr)
         return 2

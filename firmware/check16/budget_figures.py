@@ -4,22 +4,26 @@
 from __future__ import annotations
 
 from dataclasses import dataclass
+from pathlib import Path
 
 import budget_model as model
 from budget_elf import ObjectFile, Routine, Variable
+from budget_layout import DspicLayout
 
 
 @dataclass(frozen=True)
 class Ram:
-    """Statically allocated data: the AVR's bytes and the dsPIC estimate."""
+    """Statically allocated data: the AVR's bytes and the dsPIC's."""
 
     data: int
     bss: int
     noinit: int
     common: int
-    aligned: int  # every variable of 2 bytes or more rounded up to whole words
-    variables: tuple[Variable, ...]  # largest first
-    objects: tuple[tuple[str, int], ...]  # (object, bytes), largest first
+    aligned: int  # as XC16 lays the variables out on the dsPIC (budget_layout)
+    variables: tuple[Variable, ...]  # with their dsPIC sizes, largest first
+    objects: tuple[tuple[str, int], ...]  # (object, AVR bytes), largest first
+    unlaid: tuple[str, ...] = ()  # variables whose type the debug information does not give
+    #                               (counted with their AVR size rounded up to a word)
 
     @property
     def avr(self) -> int:
@@ -27,23 +31,36 @@ class Ram:
         return self.data + self.bss + self.noinit + self.common
 
 
-def static_ram(objects: list[ObjectFile]) -> Ram:
-    """The firmware's .data, .bss, .noinit and COMMON, with its variables by size."""
+def static_ram(objects: list[ObjectFile], layouts: dict[Path, DspicLayout] | None = None) -> Ram:
+    """The firmware's .data, .bss, .noinit and COMMON, with its variables by size: each as the
+    dsPIC lays it out (its type from the debug information), or its AVR size rounded up to a
+    word when the debug information does not give it."""
     data = sum(o.section_sizes(".data") for o in objects)
     bss = sum(o.section_sizes(".bss") for o in objects)
     noinit = sum(o.section_sizes(".noinit") for o in objects)
     common = sum(o.common_bytes for o in objects)
-    variables = [v for o in objects for v in o.variables()]
-    named = sum(v.size for v in variables)
-    # the dsPIC puts anything wider than a byte on an even address; bytes no symbol names
-    # (none from gcc) are kept as they are
-    aligned = sum(_even(v.size) for v in variables) + max(0, data + bss + noinit + common - named)
+    variables: list[Variable] = []
+    unlaid: list[str] = []
+    named = 0
+    for o in objects:
+        layout = layouts.get(o.path) if layouts else None
+        for v in o.variables():
+            named += v.size
+            lay = layout.variable(v.name) if layout is not None else None
+            if lay is None or lay.size < v.size:
+                unlaid.append(f"{v.name} ({o.path})")
+                size = _even(v.size)
+            else:
+                size = lay.size
+            variables.append(Variable(v.name, v.where, size, v.section))
+    # bytes no symbol names (none from gcc) are kept as they are
+    aligned = sum(v.size for v in variables) + max(0, data + bss + noinit + common - named)
     per_object = sorted(((str(o.path), o.section_sizes(".data") + o.section_sizes(".bss")
                           + o.section_sizes(".noinit") + o.common_bytes) for o in objects),
                         key=lambda t: -t[1])
     return Ram(data, bss, noinit, common, aligned,
                tuple(sorted(variables, key=lambda v: (-v.size, v.name))),
-               tuple(t for t in per_object if t[1]))
+               tuple(t for t in per_object if t[1]), tuple(unlaid))
 
 
 def _even(n: int) -> int:

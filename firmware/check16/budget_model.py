@@ -61,13 +61,20 @@ TABLE_JUMPS = frozenset({"__tablejump__", "__tablejump2__"})
 MAIN_NAMES = ("vmcu_firmware_main", "main")
 
 # ------------------------------------------------------------------ RAM
-# XC16 links with --heap=0 --stack=256 (dspid/rules.mk, dsodo/rules.mk): the linker refuses an
-# image that leaves less than this for the stack, whatever the estimate says.
+# The static figure is XC16's own layout of the variables (budget_layout: the types from the
+# debug information, every object of 2 bytes or more on an even address), so it needs no
+# allowance beyond the few bytes the C library may add (errno). The stack figure is the
+# estimate: frames rebuilt by rule from the AVR's -Os code, the library's frames from avr-libc.
+# The margin kept free on top of both is therefore a share of the stack estimate: a quarter
+# of it, at least MIN_MARGIN bytes, rounded up to a whole word. It covers the estimate's errors
+# (XC16's -O1 frames, its own libm), errno, and the words the stack-error trap pushes past
+# SPLIM.
+STACK_MARGIN_FRACTION = 0.25
+MIN_MARGIN = 32
+# The XC16 link's --stack (the least room it must leave for the stack, or it fails) is each
+# firmware's own (XC16_STACK in dspid/rules.mk and dsodo/rules.mk, passed as --link-stack); a
+# firmware's RAM need counts at least that much stack. Without one given, this:
 LINK_MIN_STACK = 256
-# Kept free on top of static data and the worst-case stack: the estimates are the AVR's (no
-# struct padding counted, -Os instead of XC16's -O1 inlining, frames rebuilt by rule), and the
-# stack-error trap needs a few words of its own. 10 % of the chip's RAM.
-RAM_MARGIN_FRACTION = 0.10
 
 # ------------------------------------------------------------------ flash
 # The dsPIC30F's reset vector and both interrupt vector tables fill program addresses
@@ -82,9 +89,11 @@ CONST_BYTES_PER_WORD = 2
 FLASH_WARN_FRACTION = 0.90
 
 
-def ram_margin(chip: Chip) -> int:
-    """The bytes of RAM kept free for the estimates' errors (even)."""
-    return int(chip.ram_bytes * RAM_MARGIN_FRACTION) // 2 * 2
+def ram_margin(stack_worst: int) -> int:
+    """The bytes of RAM kept free on top of the static data and the stack estimate: a quarter
+    of the estimate, at least MIN_MARGIN, rounded up to even."""
+    quarter = -(-stack_worst * int(STACK_MARGIN_FRACTION * 100) // 100)
+    return max(MIN_MARGIN, quarter + quarter % 2)
 
 
 def dspic_frame(avr_su: int, avr_pushes: int, avr_return: int) -> int:

@@ -17,6 +17,7 @@ _SFR = re.compile(r"^sfr\s+0x[0-9A-Fa-f]+\s+(\w+)\s+(0x[0-9A-Fa-f]+)(?:\s+\w+)?\
 _ASSIGN = re.compile(r"\b(IPC\d+)bits\s*\.\s*(\w+IP)\s*=\s*([^;]+);")
 _WHOLE = re.compile(r"\bIPC\d+\s*=[^=]")
 _DEFINE = re.compile(r"^\s*#\s*define\s+(\w+)\s+\(?\s*(\d+)\s*\)?\s*(?:/[*/].*)?$", re.M)
+_NSTDIS = re.compile(r"\bINTCON1bits\s*\.\s*NSTDIS\s*=\s*([^;]+);")
 
 
 @dataclass(frozen=True)
@@ -99,6 +100,24 @@ def assigned(sources: list[Path], headers: list[Path]) -> dict[str, list[tuple[i
                                   "the firmware's headers")
             out.setdefault(m.group(2), []).append((value, _where(src, text, m.start())))
     return out
+
+
+def nesting(sources: list[Path]) -> tuple[bool, str]:
+    """Whether interrupts nest (INTCON1.NSTDIS, reset value 0: they do), and where the sources
+    say so. Nesting is off only when every assignment to NSTDIS sets it to 1: an ISR then runs
+    at priority 7 to its end, so at most one is on the stack at a time."""
+    found: list[tuple[str, str]] = []
+    for src in sources:
+        text = src.read_text(encoding="utf-8")
+        for m in _NSTDIS.finditer(text):
+            found.append((m.group(1).strip().strip("()").strip(), _where(src, text, m.start())))
+    if not found:
+        return True, "reset value (INTCON1.NSTDIS = 0)"
+    where = ", ".join(w for _, w in found)
+    for value, w in found:
+        if value not in ("0", "1"):
+            raise BudgetError(f"{w}: NSTDIS = {value!r}: the budget tool reads only 0 or 1")
+    return any(v == "0" for v, _ in found), where
 
 
 def priorities(vectors: list[str], sources: list[Path], headers: list[Path],

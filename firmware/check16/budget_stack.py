@@ -175,7 +175,7 @@ def _resolve_name(name: str, globals_: dict[str, Function], image: LinkedImage,
 
 
 def build(objects: list[ObjectFile], image: LinkedImage, avr_return: int,
-          readelf: str) -> CallGraph:
+          readelf: str, infos: dict[Path, DebugInfo] | None = None) -> CallGraph:
     """The call graph of one firmware's objects and the library routines they reach."""
     globals_: dict[str, Function] = {}
     for obj in objects:
@@ -190,7 +190,11 @@ def build(objects: list[ObjectFile], image: LinkedImage, avr_return: int,
     for obj in objects:
         frames = read_su(obj.path)
         for fn in obj.functions:
-            names = [n for n in (fn.name, *fn.aliases) if n in frames]
+            # a clone's symbol carries a number the .su name has not (f.constprop.2 there is
+            # f.constprop here)
+            candidates = [fn.name, *fn.aliases]
+            candidates += [re.sub(r"\.\d+$", "", n) for n in candidates]
+            names = [n for n in candidates if n in frames]
             if not names:
                 raise BudgetError(f"{obj.path.with_suffix('.su')}: no frame for {fn.name}")
             su = frames[names[0]]
@@ -217,12 +221,17 @@ def build(objects: list[ObjectFile], image: LinkedImage, avr_return: int,
             if callee is None:
                 continue
             if rel.kind in CONTROL_RELOCS and caller is not None:
-                if callee is not caller and callee.key not in nodes[caller.key].callees:
+                # a branch inside the function is no call; a call of its own entry is
+                # recursion (the object names the section, not the function, as the target)
+                self_call = (callee is caller and target[1] == caller.start
+                             and _is_call(caller, rel.offset))
+                if ((callee is not caller or self_call)
+                        and callee.key not in nodes[caller.key].callees):
                     nodes[caller.key].callees.append(callee.key)
             elif callee.start == target[1]:
                 taken.add(callee.key)
     _add_library(nodes, image, avr_return)
-    _narrow_pointer_calls(nodes, taken, objects, readelf)
+    _narrow_pointer_calls(nodes, taken, objects, readelf, infos)
     entries = {}
     for name in model.MAIN_NAMES:
         if name in globals_:
@@ -236,12 +245,17 @@ def build(objects: list[ObjectFile], image: LinkedImage, avr_return: int,
     return CallGraph(nodes, taken, entries)
 
 
+def _is_call(fn: Function, offset: int) -> bool:
+    """The instruction of fn at offset is a call (not a jump)."""
+    return any(i.offset == offset and i.mnemonic in ("call", "rcall") for i in fn.insns)
+
+
 def _narrow_pointer_calls(nodes: dict[str, Node], taken: set[str], objects: list[ObjectFile],
-                          readelf: str) -> None:
+                          readelf: str, infos: dict[Path, DebugInfo] | None = None) -> None:
     """Each pointer call of the firmware's code reaches the address-taken functions whose type
     is one it can call through (budget_types); without debug information, all of them."""
     by_key = {fn.key: (obj, fn) for obj in objects for fn in obj.functions}
-    info = {obj.path: DebugInfo(readelf, obj.path) for obj in objects}
+    info = infos if infos is not None else {o.path: DebugInfo(readelf, o.path) for o in objects}
     signature: dict[str, str | None] = {}
     for key in taken:
         obj, fn = by_key[key]
@@ -291,20 +305,24 @@ class Level:
 
 @dataclass(frozen=True)
 class StackEstimate:
-    """main's deepest path, the deepest ISR of each priority level, and their sum."""
+    """main's deepest path, the ISRs that can be on the stack at once above it (the deepest of
+    each priority level when interrupts nest; the deepest of all when they do not), their sum."""
 
     main: CallPath
     levels: tuple[Level, ...]
     isrs: dict[str, CallPath]
+    nested: bool = True
 
     @property
     def worst(self) -> int:
-        """main plus one ISR per level, each preempting the one below it."""
+        """main plus the ISRs above it: one per level, each preempting the one below it, or
+        the deepest one alone without nesting."""
         return self.main.bytes + sum(lv.path.bytes for lv in self.levels)
 
 
-def estimate(graph: CallGraph, prio: dict[str, Priority]) -> StackEstimate:
-    """The worst-case stack: main + the deepest ISR of every distinct priority level."""
+def estimate(graph: CallGraph, prio: dict[str, Priority], nested: bool = True) -> StackEstimate:
+    """The worst-case stack: main + the deepest ISR of every distinct priority level, or with
+    nesting disabled (INTCON1.NSTDIS = 1) main + the deepest ISR of any level."""
     graph.check_direct_recursion()
     main = graph.deepest(graph.entries["main"])
     isrs = {name: graph.deepest(key, isr=True) for name, key in graph.entries.items()
@@ -317,4 +335,6 @@ def estimate(graph: CallGraph, prio: dict[str, Priority]) -> StackEstimate:
             if ipl not in by_level or path.bytes > by_level[ipl].path.bytes:
                 by_level[ipl] = Level(ipl, name, path)
     levels = tuple(by_level[k] for k in sorted(by_level, reverse=True))
-    return StackEstimate(main, levels, isrs)
+    if not nested and levels:
+        levels = (max(levels, key=lambda lv: (lv.path.bytes, lv.ipl)),)
+    return StackEstimate(main, levels, isrs, nested)

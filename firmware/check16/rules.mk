@@ -80,6 +80,7 @@ CHECK16_DSODO_OBJS := $(CHECK16_DSODO_SRCS:%.c=$(CHECK16_BUILD)/%.o) \
 budget: $(CHECK16_DSPID_OBJS) $(CHECK16_DSODO_OBJS) $(wildcard check16/budget*.py)
 	python3 $(CHECK16_BUDGET) --build $(CHECK16_BUILD) --json $(CHECK16_BUILD)/budget.json \
 	  --cc $(CHECK16_CC) --mcu $(CHECK16_MCU) \
+	  --link-stack dsPID $(XC16_STACK_DSPID) --link-stack dsODO $(XC16_STACK_DSODO) \
 	  --firmware dsPID dsPIC30F4012 $(CHECK16_DSPID_OBJS) \
 	  --firmware dsODO dsPIC30F3013 $(CHECK16_DSODO_OBJS)
 

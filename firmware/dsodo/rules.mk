@@ -54,7 +54,10 @@ endif
 XC16_DSODO_SRCS := $(DSODO_LOGIC:%=dsodo/%.c) $(DSODO_DRIVERS:%=dsodo/%.c) dsodo/config_bits.c \
                    $(patsubst $(BUILD)/obj/%.o,%.c,$(PROTO_OBJS))
 XC16_DSODO_CFLAGS := -mcpu=30F3013 -omf=elf -std=gnu99 -O1 -Wall -Wextra -Idsodo -Icommon
-XC16_DSODO_LDFLAGS := -mcpu=30F3013 -omf=elf -Wl,--script=p30F3013.gld,--heap=0,--stack=256 \
+# The least room the link must leave for the stack (make budget counts at least this much).
+XC16_STACK_DSODO := 256
+XC16_DSODO_LDFLAGS := -mcpu=30F3013 -omf=elf \
+                      -Wl,--script=p30F3013.gld,--heap=0,--stack=$(XC16_STACK_DSODO) \
                       -Wl,-Map=$(ROOT)/build/xc16/dsodo.map,--report-mem -lm
 
 .PHONY: xc16-dsodo

@@ -75,7 +75,11 @@ XC16_BUILD := $(ROOT)/build/xc16
 XC16_SRCS := $(DSPID_LOGIC:%=dspid/%.c) $(DSPID_DRIVERS:%=dspid/%.c) dspid/config_bits.c \
              $(patsubst $(BUILD)/obj/%.o,%.c,$(PROTO_OBJS))
 XC16_CFLAGS := -mcpu=30F4012 -omf=elf -std=gnu99 -O1 -Wall -Wextra -Idspid -Icommon
-XC16_LDFLAGS := -mcpu=30F4012 -omf=elf -Wl,--script=p30F4012.gld,--heap=0,--stack=256 \
+# The least room the link must leave for the stack (make budget: dsPID's estimate is well
+# below the RAM left, this is only the link's floor).
+XC16_STACK_DSPID := 256
+XC16_LDFLAGS := -mcpu=30F4012 -omf=elf \
+                -Wl,--script=p30F4012.gld,--heap=0,--stack=$(XC16_STACK_DSPID) \
                 -Wl,-Map=$(XC16_BUILD)/dspid.map,--report-mem
 
 .PHONY: xc16
