@@ -57,4 +57,4 @@ $(BUILD)/obj/%.o: %.c
 	@mkdir -p $(dir $@)
 	$(HOSTCC) $(CFLAGS) $(CPPFLAGS_$(firstword $(subst /, ,$<))) -c $< -o $@
 
--include $(shell find $(BUILD)/obj $(BUILD)/nodeobj -name '*.d' 2>/dev/null)
+-include $(shell find $(BUILD)/obj $(BUILD)/nodeobj $(BUILD)/zeroobj -name '*.d' 2>/dev/null)
