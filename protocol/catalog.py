@@ -213,10 +213,11 @@ def _fields(where: str, raws: list[dict[str, Any]], max_data: int) -> tuple[Fiel
     return fields
 
 
-def _power_of_two(where: str, value: Any) -> None:
-    """A buffer size the firmware wraps its indices of with a mask (and keeps in 16 bits)."""
-    if not isinstance(value, int) or value & (value - 1) or not 2 <= value <= 32768:
-        raise CatalogError(f"{where} must be a power of two 2..32768 (the firmware wraps its "
+def _power_of_two(where: str, value: Any, most: int = 32768) -> None:
+    """A buffer size the firmware wraps its indices of with a mask (and keeps in 16 bits, or
+    in 8 for most = 256)."""
+    if not isinstance(value, int) or value & (value - 1) or not 2 <= value <= most:
+        raise CatalogError(f"{where} must be a power of two 2..{most} (the firmware wraps its "
                            "indices with a mask)")
 
 
@@ -291,7 +292,7 @@ def load(path: Path | str = CATALOG_PATH) -> Catalog:
         if set(nraw) - known:
             raise CatalogError(f"{path}: nodes.{key}: unknown key(s) {sorted(set(nraw) - known)}")
         queue = nraw.get("rx_queue_size")
-        _power_of_two(f"{path}: nodes.{key}.rx_queue_size", queue)
+        _power_of_two(f"{path}: nodes.{key}.rx_queue_size", queue, 256)  # 8-bit indices
         keep = nraw.get("rx_data_size")
         longest = max((c.request_length or 0 for c in cmds), default=0)
         if not isinstance(keep, int) or not longest <= keep <= max_data:

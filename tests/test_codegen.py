@@ -123,17 +123,28 @@ def test_header_receiver_constants_match_the_catalogue() -> None:
         assert int(d[f"{pfx}_REPLY_LEN_MAX"]) == max(replies)
 
 
+def test_the_sequencer_has_as_many_steps_as_set_step_can_address() -> None:
+    (index,) = [f for f in default().nodes["supervisor"].by_cmd()["s"].request
+                if f.name == "index"]
+    seq = defines((ROOT / "firmware" / "dsodo" / "sequencer.h").read_text(encoding="utf-8"))
+    assert index.max is not None and int(seq["SEQ_STEPS"]) == index.max + 1
+    from hil.robot.driver import SEQ_STEPS
+    assert SEQ_STEPS == index.max + 1
+
+
 def test_each_firmware_sizes_its_ports_with_its_own_nodes_constants() -> None:
-    """dsPID's port and dsODO's two command ports take their queue and receiver sizes from the
-    catalogue's [nodes.<node>] (the generated macros), not from a shared constant."""
+    """dsPID's port and dsODO's UART2 port take their queue and receiver sizes from the
+    catalogue's [nodes.<node>] (the generated macros), not from a shared constant; dsODO's I2C
+    port its receiver's, and a queue of its own (it holds the clock when that is full)."""
     fw = ROOT / "firmware"
     dspid = (fw / "dspid" / "commands.c").read_text(encoding="utf-8")
     assert "PROTO_MC_RX_QUEUE_SIZE" in dspid and "PROTO_MC_RX_DATA_SIZE" in dspid
-    for port in ("telemetry.c", "i2c_slave.c"):
-        text = (fw / "dsodo" / port).read_text(encoding="utf-8")
-        assert "PROTO_SUPERVISOR_RX_QUEUE_SIZE" in text, port
-        assert "PROTO_SUPERVISOR_RX_DATA_SIZE" in text, port
-        assert "PROTO_MC_RX" not in text, port
+    telemetry = (fw / "dsodo" / "telemetry.c").read_text(encoding="utf-8")
+    i2c = (fw / "dsodo" / "i2c_slave.c").read_text(encoding="utf-8")
+    assert "PROTO_SUPERVISOR_RX_QUEUE_SIZE" in telemetry
+    assert "I2C_RX_QUEUE_SIZE" in i2c and "held = 1" in i2c
+    for text in (telemetry, i2c):
+        assert "PROTO_SUPERVISOR_RX_DATA_SIZE" in text and "PROTO_MC_RX" not in text
 
 
 def test_dspid_limits_come_from_the_catalogue_alone() -> None:
@@ -165,7 +176,7 @@ def test_catalogue_rejects_node_buffers_the_firmware_cannot_use(tmp_path: Path) 
     sv, mc = default().nodes["supervisor"], default().nodes["mc"]
     bad = tmp_path / "catalog.toml"
     for old, new, why in (
-        (f"\nrx_queue_size = {sv.rx_queue_size}\n", f"\nrx_queue_size = {sv.rx_queue_size + 8}\n",
+        (f"\nrx_queue_size = {sv.rx_queue_size}\n", f"\nrx_queue_size = {sv.rx_queue_size * 3}\n",
          r"nodes.supervisor.rx_queue_size must be a power of two"),
         (f"\nrx_queue_size = {mc.rx_queue_size}\n", "\n",
          r"nodes.mc.rx_queue_size must be a power of two"),

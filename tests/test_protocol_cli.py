@@ -79,7 +79,7 @@ def test_typed_encode_takes_char_int_and_hex_bytes_fields_and_command_names():
         "--cmd",
         "set_step",
         "--field",
-        "index=0x1f",
+        "index=0x0f",
         "--field",
         "primitive=o",
         "--field",
@@ -87,7 +87,7 @@ def test_typed_encode_takes_char_int_and_hex_bytes_fields_and_command_names():
         "--field",
         "p2=7",
     )
-    want = supervisor.SetStep(index=31, primitive="o", p1=-5, p2=7).encode(id="2").hex()
+    want = supervisor.SetStep(index=15, primitive="o", p1=-5, p2=7).encode(id="2").hex()
     assert out_lines(r) == [want]
     cells = bytes(range(25))
     r = cli(

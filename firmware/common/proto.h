@@ -37,10 +37,10 @@ uint8_t proto_encode(uint8_t *out, uint8_t id, uint8_t cmd, const uint8_t *data,
 #define PROTO_Q_FAULT_ENTRY(code) ((uint16_t)(PROTO_Q_FAULT | (uint8_t)(int8_t)(code)))
 
 /* 1 when n entries can make a queue: a power of two (the indices wrap with a mask) from 2 to
- * 32768 (16-bit indices). Each node sizes its own queues (protocol/catalog.toml
- * [nodes.<node>] rx_queue_size, the generated PROTO_<NODE>_RX_QUEUE_SIZE) and checks them:
- * typedef char name[PROTO_QUEUE_SIZE_OK(n) ? 1 : -1]; */
-#define PROTO_QUEUE_SIZE_OK(n) ((n) >= 2u && (n) <= 32768u && ((n) & ((n) - 1u)) == 0u)
+ * 256 (8-bit indices: a byte store is atomic, and no node needs more). Each node sizes its own
+ * queues (protocol/catalog.toml [nodes.<node>] rx_queue_size, the generated
+ * PROTO_<NODE>_RX_QUEUE_SIZE) and checks them: typedef char x[PROTO_QUEUE_SIZE_OK(n) ? 1 : -1]; */
+#define PROTO_QUEUE_SIZE_OK(n) ((n) >= 2u && (n) <= 256u && ((n) & ((n) - 1u)) == 0u)
 
 /* The circular queue between a UART ISR (producer) and the main loop (consumer) over
  * storage the node provides. One slot stays free, so it holds size - 1 entries. An entry
@@ -49,11 +49,11 @@ uint8_t proto_encode(uint8_t *out, uint8_t id, uint8_t cmd, const uint8_t *data,
  * entry. */
 typedef struct {
     volatile uint16_t *entry; /* size entries */
-    uint16_t mask;            /* size - 1 */
-    volatile uint16_t head;   /* next write; written only by the producer (ISR) */
-    volatile uint16_t tail;   /* next read; written only by the consumer (main loop) */
-    volatile uint16_t lost_at; /* where the first lost entry would have gone: written by the
-                                  producer only while lost is 0 */
+    uint8_t mask;             /* size - 1 */
+    volatile uint8_t head;    /* next write; written only by the producer (ISR) */
+    volatile uint8_t tail;    /* next read; written only by the consumer (main loop) */
+    volatile uint8_t lost_at; /* where the first lost entry would have gone: written by the
+                                 producer only while lost is 0 */
     volatile uint8_t lost;    /* set by the producer on a loss, cleared by the consumer once
                                  it has reported it */
 } proto_queue_t;
@@ -61,9 +61,32 @@ typedef struct {
 /* Empty the queue over storage[size] (at initialisation, before the ISR is enabled); size
  * must pass PROTO_QUEUE_SIZE_OK. */
 void proto_queue_init(proto_queue_t *q, volatile uint16_t *storage, uint16_t size);
+/* Producer side: 1 when a put now would find the queue full (a producer that can hold its
+ * source off, like an I2C slave holding the clock, waits instead of losing the entry). The
+ * producer side is inline: the RX interrupts call no function of it. */
+static inline uint8_t proto_queue_full(const proto_queue_t *q)
+{
+    return (uint8_t)((uint8_t)((q->head + 1u) & q->mask) == q->tail);
+}
 /* Producer side. Returns 1 if stored, 0 if the queue was full (the entry is lost, and the
- * loss will be reported by proto_queue_get). */
-uint8_t proto_queue_put(proto_queue_t *q, uint16_t entry);
+ * loss will be reported by proto_queue_get: the first loss only, until it is reported). */
+static inline uint8_t proto_queue_put(proto_queue_t *q, uint16_t entry)
+{
+    uint8_t head = q->head;
+    uint8_t next = (uint8_t)((head + 1u) & q->mask);
+
+    if (next == q->tail) {
+        if (!q->lost) {
+            q->lost_at = head;
+            q->lost = 1;
+        }
+        return 0;
+    }
+    q->entry[head] = entry;
+    /* The entry must be in place before the consumer can see the new head. */
+    q->head = next;
+    return 1;
+}
 /* Consumer side. Returns 1 and the oldest entry, or 0 when empty. Where entries were lost it
  * returns PROTO_Q_FAULT_ENTRY(ST_RX_QUEUE_OVERFLOW) once: after every entry queued before the
  * loss, before those queued once the consumer had made room again. */
@@ -157,36 +180,62 @@ int16_t proto_status_take(proto_status_t *st);
  * Ticks are two free-running counters, each written by one side only, because a shared
  * "pending" counter would need a read-modify-write by the main loop that the tick ISR can
  * interrupt (a lost tick). Their difference is the number of ticks not yet applied. */
+/* What a port does with its packets: its node's command table and where its errors are
+ * latched. Constant on the chips (program memory, through the PSV window: no RAM). */
+typedef struct {
+    const proto_command_t *table;
+    uint8_t count;
+    int16_t status_offset;          /* 0, or PROTO_SUPERVISOR_UART2_OFFSET */
+    proto_status_t *status;
+} proto_port_config_t;
+
 typedef struct {
     proto_queue_t q;
     proto_rx_t rx;
+    const proto_port_config_t *cfg;
     volatile uint8_t ticks_counted; /* written only by the tick ISR */
     uint8_t ticks_applied;          /* written only by the main loop */
     uint8_t id;                     /* this node's ID on this port */
-    uint8_t count;
-    const proto_command_t *table;
-    int16_t status_offset;          /* 0, or PROTO_SUPERVISOR_UART2_OFFSET */
-    proto_status_t *status;
 } proto_port_t;
 
-/* Set up a port; table/count is the node's command table, queue[queue_size] the storage of
- * its layer-2 queue (PROTO_QUEUE_SIZE_OK), data[data_size] that of its receiver (at least the
- * longest fixed-length request of the table). */
-void proto_port_init(proto_port_t *p, uint8_t id, const proto_command_t *table, uint8_t count,
-                     int16_t status_offset, proto_status_t *status, volatile uint16_t *queue,
-                     uint16_t queue_size, uint8_t *data, uint8_t data_size);
+/* Set up a port: id, what it does with its packets (cfg, which must outlive it),
+ * queue[queue_size] the storage of its layer-2 queue (PROTO_QUEUE_SIZE_OK), data[data_size]
+ * that of its receiver (at least the longest fixed-length request of the table). */
+void proto_port_init(proto_port_t *p, uint8_t id, const proto_port_config_t *cfg,
+                     volatile uint16_t *queue, uint16_t queue_size, uint8_t *data,
+                     uint8_t data_size);
+/* The ISR side is inline: an ISR that calls no function of its own keeps one frame less on
+ * the stack (docs/xc16.md "Resource budgets"). */
 /* RX ISR: queue a received byte; on a full queue the byte is lost, which proto_port_poll
- * reports as ST_RX_QUEUE_OVERFLOW after the entries queued before it. */
-void proto_port_isr_byte(proto_port_t *p, uint8_t b);
+ * reports as ST_RX_QUEUE_OVERFLOW after the entries queued before it (proto_queue.c). */
+static inline void proto_port_isr_byte(proto_port_t *p, uint8_t b)
+{
+    (void)proto_queue_put(&p->q, b);
+}
 /* RX ISR: queue a line fault (ST_FRAMING or ST_OVERRUN); on a full queue it is lost like a
  * byte. */
-void proto_port_isr_fault(proto_port_t *p, int8_t code);
-/* Tick ISR: count one 1 ms tick. */
-void proto_port_isr_tick(proto_port_t *p);
+static inline void proto_port_isr_fault(proto_port_t *p, int8_t code)
+{
+    (void)proto_queue_put(&p->q, PROTO_Q_FAULT_ENTRY(code));
+}
+/* Tick ISR: count one 1 ms tick. Free-running: wraps after 256 ticks, far beyond any
+ * main-loop latency that leaves the queue intact. */
+static inline void proto_port_isr_tick(proto_port_t *p)
+{
+    p->ticks_counted++;
+}
 /* Main loop: run layers 3 and 4 on everything queued, a queue overflow where it happened
  * (after the entries queued before the loss, before those queued after it, which keep
  * arriving while the loop drains the queue), then apply the pending ticks; every error is
  * latched in *status as code + status_offset. */
-void proto_port_poll(proto_port_t *p);
+static inline void proto_port_poll(proto_port_t *p);
+/* The same with back-pressure: between two packets (layer 3 idle) the port goes on only while
+ * ready() says the node can take another one (e.g. its transmit ring has room for the
+ * longest reply); otherwise the entries stay queued for the next poll. NULL: always ready. */
+void proto_port_poll_ready(proto_port_t *p, uint8_t (*ready)(void));
+static inline void proto_port_poll(proto_port_t *p)
+{
+    proto_port_poll_ready(p, 0);
+}
 
 #endif /* PROTO_H */

@@ -223,7 +223,7 @@
 #define SUPERVISOR_REPLY_LEN_MAX 28
 /* Entries of each layer-2 RX queue of the supervisor (rx_queue_size), and the
  * request data its receivers keep (rx_data_size; more is buffer_overflow). */
-#define PROTO_SUPERVISOR_RX_QUEUE_SIZE 16
+#define PROTO_SUPERVISOR_RX_QUEUE_SIZE 8
 #define PROTO_SUPERVISOR_RX_DATA_SIZE 12
 
 #endif /* PROTO_CATALOG_H */

@@ -4,44 +4,24 @@
  */
 #include "proto.h"
 
-void proto_port_init(proto_port_t *p, uint8_t id, const proto_command_t *table, uint8_t count,
-                     int16_t status_offset, proto_status_t *status, volatile uint16_t *queue,
-                     uint16_t queue_size, uint8_t *data, uint8_t data_size)
+void proto_port_init(proto_port_t *p, uint8_t id, const proto_port_config_t *cfg,
+                     volatile uint16_t *queue, uint16_t queue_size, uint8_t *data,
+                     uint8_t data_size)
 {
     proto_queue_init(&p->q, queue, queue_size);
     proto_rx_setup(&p->rx, data, data_size);
+    p->cfg = cfg;
     p->ticks_counted = 0;
     p->ticks_applied = 0;
     p->id = id;
-    p->table = table;
-    p->count = count;
-    p->status_offset = status_offset;
-    p->status = status;
 }
 
-/* A full queue loses the entry; the queue itself remembers where (proto_queue.c) and hands
- * the loss to proto_port_poll as an rx_queue_overflow fault in its place. */
-void proto_port_isr_byte(proto_port_t *p, uint8_t b)
-{
-    (void)proto_queue_put(&p->q, b);
-}
-
-void proto_port_isr_fault(proto_port_t *p, int8_t code)
-{
-    (void)proto_queue_put(&p->q, PROTO_Q_FAULT_ENTRY(code));
-}
-
-void proto_port_isr_tick(proto_port_t *p)
-{
-    /* Free-running: wraps after 256 ticks, far beyond any main-loop latency that leaves the
-     * queue intact. */
-    p->ticks_counted++;
-}
+/* proto_port_isr_byte, _fault and _tick are inline (proto.h). */
 
 static void port_latch(proto_port_t *p, int8_t code)
 {
     if (code < 0) {
-        proto_status_set(p->status, (int16_t)(code + p->status_offset));
+        proto_status_set(p->cfg->status, (int16_t)(code + p->cfg->status_offset));
     }
 }
 
@@ -58,18 +38,26 @@ static void port_feed(proto_port_t *p, uint16_t entry)
         if (!proto_rx_for_node(&p->rx, p->id)) {
             return; /* framed and verified, addressed to the other controller */
         }
-        r = proto_dispatch(p->table, p->count, &p->rx);
+        r = proto_dispatch(p->cfg->table, p->cfg->count, &p->rx);
     }
     port_latch(p, r);
 }
 
-void proto_port_poll(proto_port_t *p)
+void proto_port_poll_ready(proto_port_t *p, uint8_t (*ready)(void))
 {
     uint16_t entry;
     uint8_t due;
 
-    /* A loss comes out of the queue as a fault entry where it happened. */
-    while (proto_queue_get(&p->q, &entry)) {
+    /* A loss comes out of the queue as a fault entry where it happened. The ticks below are
+     * applied with the receiver idle when the port holds back (in IDLE a tick does nothing),
+     * so a packet's timeout counts from when its first byte is taken. */
+    for (;;) {
+        if (ready != 0 && !proto_rx_open(&p->rx) && !ready()) {
+            break;
+        }
+        if (!proto_queue_get(&p->q, &entry)) {
+            break;
+        }
         port_feed(p, entry);
     }
     due = (uint8_t)(p->ticks_counted - p->ticks_applied);

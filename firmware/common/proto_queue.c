@@ -1,8 +1,8 @@
 /*
  * Layer 2: the circular RX queue between the UART RX ISR (producer) and the main loop
  * (consumer), over storage the node sizes. One slot stays free so that head == tail means
- * empty without a shared count: each index is written by one side only, and a 16-bit store
- * is atomic on the dsPIC, so no interrupt masking is needed.
+ * empty without a shared count: each index is written by one side only, and a byte store is
+ * atomic on the dsPIC, so no interrupt masking is needed.
  *
  * A full queue loses the entry. The producer remembers where the first loss happened
  * (lost_at, then lost); the consumer reports it when its read index gets there, as one
@@ -14,34 +14,18 @@
 void proto_queue_init(proto_queue_t *q, volatile uint16_t *storage, uint16_t size)
 {
     q->entry = storage;
-    q->mask = (uint16_t)(size - 1u);
+    q->mask = (uint8_t)(size - 1u);
     q->head = 0;
     q->tail = 0;
     q->lost_at = 0;
     q->lost = 0;
 }
 
-uint8_t proto_queue_put(proto_queue_t *q, uint16_t entry)
-{
-    uint16_t head = q->head;
-    uint16_t next = (uint16_t)((head + 1u) & q->mask);
-
-    if (next == q->tail) {
-        if (!q->lost) {
-            q->lost_at = head;
-            q->lost = 1;
-        }
-        return 0;
-    }
-    q->entry[head] = entry;
-    /* The entry must be in place before the consumer can see the new head. */
-    q->head = next;
-    return 1;
-}
+/* proto_queue_put and proto_queue_full are inline (proto.h). */
 
 uint8_t proto_queue_get(proto_queue_t *q, uint16_t *entry)
 {
-    uint16_t tail = q->tail;
+    uint8_t tail = q->tail;
 
     /* The loss happened after every entry that was in the queue when it filled up and before
      * those the producer queued once this side made room (`lost` is read first). */
@@ -54,6 +38,6 @@ uint8_t proto_queue_get(proto_queue_t *q, uint16_t *entry)
         return 0;
     }
     *entry = q->entry[tail];
-    q->tail = (uint16_t)((tail + 1u) & q->mask);
+    q->tail = (uint8_t)((tail + 1u) & q->mask);
     return 1;
 }

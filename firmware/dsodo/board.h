@@ -32,10 +32,12 @@
 #define MC_COUNT 2u
 
 /*
- * Interrupt priorities (7 highest). The motor-controller bus comes first (a reply is 13 bytes
- * back to back and the FIFO holds 4), then the 1 ms timebase and the heartbeat pulse's end,
- * then telemetry reception, I2C, and transmission last (a late TX interrupt only delays a
- * byte).
+ * Interrupt priorities (7 highest). Interrupts do not nest (INTCON1.NSTDIS = 1, main.c: the
+ * stack holds main and one ISR, docs/dsodo.md "Memory budget"), so a priority decides which of
+ * the pending ones runs next: the motor-controller bus first (a reply is 13 bytes back to back
+ * and the FIFO holds 4), then the 1 ms timebase and the heartbeat pulse's end, then telemetry
+ * reception, I2C, and transmission last (a late TX interrupt only delays a byte). Every ISR is
+ * a few dozen instructions: one waits at most that long for another.
  */
 #define IPL_MC_RX 6
 #define IPL_TIMEBASE 5

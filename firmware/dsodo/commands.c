@@ -20,7 +20,9 @@ SUPERVISOR_COMMANDS(DECLARE_HANDLER)
 const proto_command_t supervisor_commands[SUPERVISOR_COMMAND_COUNT] = {
     SUPERVISOR_COMMANDS(COMMAND_ENTRY)};
 
-typedef char version_fits_a_packet[(sizeof(DSODO_VERSION) - 1u <= PROTO_MAX_DATA) ? 1 : -1];
+/* The replies of any length fit the ports' rings (SUPERVISOR_REPLY_PACKET_MAX). */
+typedef char version_fits_a_ring[(sizeof(DSODO_VERSION) - 1u <= SUPERVISOR_REPLY_LEN_MAX) ? 1 : -1];
+typedef char echo_fits_a_ring[(PROTO_SUPERVISOR_RX_DATA_SIZE <= SUPERVISOR_REPLY_LEN_MAX) ? 1 : -1];
 
 void commands_init(void)
 {
@@ -36,13 +38,9 @@ void commands_set_sink(reply_sink_t s)
     sink = s;
 }
 
-void commands_reply(uint8_t cmd, const uint8_t *data, uint8_t n)
+uint8_t commands_reply(uint8_t cmd, const uint8_t *data, uint8_t n)
 {
-    uint8_t out[PROTO_MAX_PACKET];
-    uint8_t len = proto_encode(out, PROTO_SUPERVISOR_ID, cmd, data, n);
-    if (len != 0 && sink != 0) {
-        (void)sink(out, len);
-    }
+    return sink != 0 ? sink(cmd, data, n) : 0u;
 }
 
 /* Every command but `*` breaks a run of `*`. */
@@ -53,7 +51,7 @@ static void not_a_star(void)
 
 /* ------------------------------------------------------------------ readings */
 
-static void reply_mean(uint8_t cmd)
+static uint8_t reply_mean(uint8_t cmd)
 {
     uint8_t d[SUPERVISOR_READ_MEAN_REPLY_LEN];
     int16_t vmean = (int16_t)(((int32_t)motors[MC_RIGHT].speed + motors[MC_LEFT].speed) / 2);
@@ -69,10 +67,10 @@ static void reply_mean(uint8_t cmd)
     proto_put_u16(d + 6, (uint16_t)robot_y_mm);
     proto_put_u16(d + 8, (uint16_t)robot_theta_d10);
     d[10] = idle_percent;
-    commands_reply(cmd, d, sizeof d);
+    return commands_reply(cmd, d, sizeof d);
 }
 
-static void reply_detail(uint8_t cmd)
+static uint8_t reply_detail(uint8_t cmd)
 {
     uint8_t d[SUPERVISOR_READ_DETAIL_REPLY_LEN];
     proto_put_u16(d, (uint16_t)motors[MC_RIGHT].speed);
@@ -81,28 +79,30 @@ static void reply_detail(uint8_t cmd)
     proto_put_u16(d + 6, (uint16_t)motors[MC_LEFT].current);
     proto_put_u16(d + 8, (uint16_t)robot_pulses_r);
     proto_put_u16(d + 10, (uint16_t)robot_pulses_l);
-    commands_reply(cmd, d, sizeof d);
+    return commands_reply(cmd, d, sizeof d);
 }
 
-void commands_stream(void)
+uint8_t commands_stream(void)
 {
     if (commands_stream_mode == STREAM_MEAN) {
-        reply_mean(SUPERVISOR_READ_MEAN_CMD);
-    } else if (commands_stream_mode == STREAM_DETAIL) {
-        reply_detail(SUPERVISOR_READ_DETAIL_CMD);
+        return reply_mean(SUPERVISOR_READ_MEAN_CMD);
     }
+    if (commands_stream_mode == STREAM_DETAIL) {
+        return reply_detail(SUPERVISOR_READ_DETAIL_CMD);
+    }
+    return 1;
 }
 
 static void on_READ_MEAN(const proto_rx_t *pkt)
 {
     not_a_star();
-    reply_mean(pkt->cmd);
+    (void)reply_mean(pkt->cmd);
 }
 
 static void on_READ_DETAIL(const proto_rx_t *pkt)
 {
     not_a_star();
-    reply_detail(pkt->cmd);
+    (void)reply_detail(pkt->cmd);
 }
 
 static void on_SET_TELEMETRY(const proto_rx_t *pkt)
@@ -117,13 +117,14 @@ static void on_SET_TELEMETRY(const proto_rx_t *pkt)
 
 /* ------------------------------------------------------------------ navigation */
 
-/* A manual navigation command takes over from a running sequence. It is also the deliberate
- * re-arm of a controller whose overload tripped (docs/dsodo.md "Supervising the controllers"):
- * its next setpoint goes with a `W`, which re-arms its guard. */
+/* A manual navigation command takes over from a running sequence (or one about to start). It
+ * is also the deliberate re-arm of a controller whose overload tripped (docs/dsodo.md
+ * "Supervising the controllers"): its next setpoint goes with a `W`, which re-arms its guard. */
 static void manual(void)
 {
     not_a_star();
     motors_rearm();
+    robot_start_pending = 0;
     if (robot_seq.state == SEQ_RUNNING || robot_seq.state == SEQ_BLOCKED) {
         seq_abort(&robot_seq, &robot_nav);
     }
@@ -249,7 +250,7 @@ static void on_READ_MAP_ROW(const proto_rx_t *pkt)
     d[0] = pkt->data[0];
     map_shift(&robot_map, &d[1], &d[2]);
     map_row(&robot_map, pkt->data[0], d + 3);
-    commands_reply(pkt->cmd, d, sizeof d);
+    (void)commands_reply(pkt->cmd, d, sizeof d);
 }
 
 static void on_SET_STEP(const proto_rx_t *pkt)
@@ -266,7 +267,7 @@ static void on_START_SEQUENCE(const proto_rx_t *pkt)
     (void)pkt;
     not_a_star();
     motors_rearm();              /* as a manual command: the operator's deliberate start */
-    seq_start(&robot_seq, &robot_nav, &robot_odo, timebase_uptime_ms);
+    robot_start_pending = 1;     /* robot_cycle starts it */
 }
 
 /* ------------------------------------------------------------------ housekeeping */
@@ -276,20 +277,20 @@ static void on_READ_STATUS(const proto_rx_t *pkt)
     uint8_t d[SUPERVISOR_READ_STATUS_REPLY_LEN];
     not_a_star();
     proto_put_u16(d, (uint16_t)proto_status_take(&odo_status));
-    commands_reply(pkt->cmd, d, sizeof d);
+    (void)commands_reply(pkt->cmd, d, sizeof d);
 }
 
 static void on_READ_VERSION(const proto_rx_t *pkt)
 {
     static const char version[] = DSODO_VERSION;
     not_a_star();
-    commands_reply(pkt->cmd, (const uint8_t *)version, (uint8_t)(sizeof version - 1u));
+    (void)commands_reply(pkt->cmd, (const uint8_t *)version, (uint8_t)(sizeof version - 1u));
 }
 
 static void on_ECHO(const proto_rx_t *pkt)
 {
     not_a_star();
-    commands_reply(pkt->cmd, pkt->data, pkt->n);
+    (void)commands_reply(pkt->cmd, pkt->data, pkt->n); /* n <= rx_data_size: proto_dispatch */
 }
 
 static void on_RESET(const proto_rx_t *pkt)

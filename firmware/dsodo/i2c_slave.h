@@ -13,15 +13,22 @@
 #include <stdint.h>
 
 #include "board.h"
+#include "commands.h"
 #include "proto.h"
 
 #define I2C_IDLE_BYTE 0x00u
+/* Sizes (docs/dsodo.md "Memory budget"). The receive queue: a power of two. When it is full
+ * the slave holds the clock (the byte stays in I2CRCV) until the main loop has made room, so
+ * it never loses a byte and needs no more than a few entries. The transmit ring holds the
+ * longest reply (one slot stays free): the master reads one reply per request. */
+#define I2C_RX_QUEUE_SIZE 4u
+#define I2C_TX_SIZE (SUPERVISOR_REPLY_PACKET_MAX + 1u)
 
 extern proto_port_t i2c_port;
-extern uint16_t i2c_overflows;   /* bytes the master sent while the last was unread (debug) */
 
 void i2c_slave_init(void);
-/* Main loop: run what the main board wrote. */
+/* Main loop: run what the main board wrote, then release the clock if a byte waited for
+ * room. */
 void i2c_slave_poll(void);
 /* The 1 ms tick (TMR1 ISR): the receive timeout. */
 void i2c_slave_isr_tick(void);

@@ -50,7 +50,9 @@ static void leds_status(void)
  * last, so no ISR runs against a half-configured module. */
 static void board_init(void)
 {
-    INTCON1bits.NSTDIS = 0;      /* nesting on: the priorities in board.h matter */
+    INTCON1bits.NSTDIS = 1;      /* no nesting (docs/dsodo.md "Memory budget"): an ISR runs to
+                                    its end, the stack holds main and one ISR; the priorities
+                                    in board.h order the pending ones */
     ADPCFG = 0xFFFF;             /* every analog-capable pin digital (RB0 is the sensor) */
     LED1_ALIVE = 1;
     LED2_ERROR = 0;

@@ -2,21 +2,16 @@
 
 #include "commands.h"
 #include "timebase.h"
-#include "tx_ring.h"
-
-typedef struct {
-    uint8_t answer, id, cmd, n;
-    uint8_t data[MC_REQUEST_MAX];
-} mc_request_t;
 
 enum { BUS_IDLE = 0, BUS_AWAIT_REPLY = 1, BUS_GUARD = 2 };
 
 volatile uint16_t mc_bus_timeouts;
-uint16_t mc_bus_dropped;
 
-static mc_request_t queue[MC_BUS_QUEUE];
-static uint8_t q_head, q_count;          /* main loop only */
-static tx_ring_t tx;
+/* The request on the wire: its bytes, sent by the TX interrupt from out[tx_pos] on. One
+ * request at a time, so no ring: the next one starts once these are out. */
+static uint8_t out[MC_REQUEST_MAX + 5u];
+static uint8_t out_len;                  /* written by the main loop while the TX is idle */
+static volatile uint8_t tx_pos;          /* written by the TX ISR while it sends */
 static proto_queue_t rxq;                /* layer 2 of the return wire */
 static volatile uint16_t rxq_entries[MC_BUS_RX_QUEUE];
 static proto_rx_t rx;                    /* layer 3 */
@@ -24,7 +19,7 @@ static uint8_t rx_data[MC_REPLY_LEN_MAX]; /* what it keeps of a reply */
 typedef char rx_queue_size_ok[PROTO_QUEUE_SIZE_OK(MC_BUS_RX_QUEUE) ? 1 : -1];
 static uint8_t line_id[MC_COUNT];
 static uint8_t state;
-static mc_request_t current;
+static uint8_t current_cmd;              /* the transaction's: its replies carry it */
 static uint8_t line;                     /* the controller whose reply is awaited */
 static uint8_t pending;                  /* lines still to answer after it */
 static volatile uint8_t guard_over;      /* set by the guard's end (TMR2 ISR) */
@@ -59,17 +54,16 @@ void mc_bus_set_id(uint8_t which, uint8_t id)
 
 void mc_bus_init(void)
 {
-    q_head = 0;
-    q_count = 0;
     state = BUS_IDLE;
     guard_over = 0;
     ticks = 0;
     ticks_seen = 0;
     mc_bus_timeouts = 0;
-    mc_bus_dropped = 0;
+    current_cmd = 0;
     line_id[MC_RIGHT] = PROTO_STARTUP_ID;
     line_id[MC_LEFT] = PROTO_STARTUP_ID;
-    tx_ring_init(&tx);
+    out_len = 0;
+    tx_pos = 0;
     proto_queue_init(&rxq, rxq_entries, MC_BUS_RX_QUEUE);
     proto_rx_setup(&rx, rx_data, sizeof rx_data);
 
@@ -99,30 +93,15 @@ void mc_bus_init(void)
     U1STAbits.UTXEN = 1;         /* the supervisor always drives its own TX */
 }
 
-uint8_t mc_bus_submit(uint8_t answer, uint8_t id, uint8_t cmd, const uint8_t *data, uint8_t n)
+/* The TX interrupt has handed every byte of out[] to the UART. */
+static uint8_t tx_done(void)
 {
-    mc_request_t *r;
-    uint8_t i;
-
-    if (q_count == MC_BUS_QUEUE || n > MC_REQUEST_MAX) {
-        mc_bus_dropped++;
-        return 0;
-    }
-    r = &queue[(uint8_t)((q_head + (unsigned)q_count) & (MC_BUS_QUEUE - 1u))];
-    r->answer = (uint8_t)(answer & MC_BOTH);
-    r->id = id;
-    r->cmd = cmd;
-    r->n = n;
-    for (i = 0; i < n; i++) {
-        r->data[i] = data[i];
-    }
-    q_count++;
-    return 1;
+    return (uint8_t)(tx_pos >= out_len);
 }
 
 uint8_t mc_bus_idle(void)
 {
-    return q_count == 0 && state == BUS_IDLE;
+    return state == BUS_IDLE && tx_done();
 }
 
 void mc_bus_isr_tick(void)
@@ -157,13 +136,15 @@ ISR(_U1RXInterrupt)
 
 ISR(_U1TXInterrupt)
 {
-    uint8_t b;
+    uint8_t pos = tx_pos;
 
     IFS0bits.U1TXIF = 0;
-    while (!U1STAbits.UTXBF && tx_ring_get(&tx, &b)) {
-        U1TXREG = b;
+    while (!U1STAbits.UTXBF && pos < out_len) {
+        U1TXREG = out[pos];
+        pos++;
     }
-    if (tx_ring_empty(&tx)) {
+    tx_pos = pos;
+    if (pos >= out_len) {
         IEC0bits.U1TXIE = 0;     /* restarted by the next request */
     }
 }
@@ -174,37 +155,30 @@ static uint8_t first_line(uint8_t mask)
     return (mask & MC_LINE(MC_RIGHT)) ? MC_RIGHT : MC_LEFT;
 }
 
-static void start_next(void)
+static void start(const mc_request_t *r)
 {
-    uint8_t out[PROTO_MAX_PACKET];
-    uint8_t len;
+    uint8_t answer = (uint8_t)(r->answer & MC_BOTH);
 
-    current = queue[q_head];
-    q_head = (uint8_t)((q_head + 1u) & (MC_BUS_QUEUE - 1u));
-    q_count--;
-    len = proto_encode(out, current.id, current.cmd, current.data, current.n);
-    if (len == 0 || !tx_ring_put(&tx, out, len)) {
-        mc_bus_dropped++;
-        return;
-    }
-    if (current.answer != MC_NO_REPLY) {
+    current_cmd = r->cmd;
+    /* n <= MC_REQUEST_MAX (motors_next_request): the packet fits out[] */
+    out_len = proto_encode(out, r->id, r->cmd, r->data, r->n);
+    tx_pos = 0;
+    if (answer != MC_NO_REPLY) {
         /* The first controller's enable rises a guard after the request starts: the wire
          * has been released for that long, and no controller can answer before the request
          * is complete (5 bytes, 868 us). */
-        line = first_line(current.answer);
-        pending = (uint8_t)(current.answer & (uint8_t)~MC_LINE(line));
+        line = first_line(answer);
+        pending = (uint8_t)(answer & (uint8_t)~MC_LINE(line));
         waited = 0;
         guard_over = 0;
         proto_rx_init(&rx);
         state = BUS_GUARD;
         timebase_guard((uint16_t)MC_GUARD_CYCLES);
     }
-    /* While U1TXIE is on, a transmission is under way and its interrupts will feed these
-     * bytes too; otherwise the first fill is ours. */
-    if (!IEC0bits.U1TXIE) {
-        IEC0bits.U1TXIE = 1;
-        IFS0bits.U1TXIF = 1;
-    }
+    /* The previous request's bytes are all out (tx_done): the TX interrupt is off, and the
+     * first fill is ours. */
+    IEC0bits.U1TXIE = 1;
+    IFS0bits.U1TXIF = 1;
 }
 
 /* The awaited controller is done (reply or timeout): release the wire, then hand it to the
@@ -229,7 +203,7 @@ static void next_line(void)
 
 static void on_packet(void)
 {
-    if (state == BUS_AWAIT_REPLY && rx.id == line_id[line] && rx.cmd == current.cmd) {
+    if (state == BUS_AWAIT_REPLY && rx.id == line_id[line] && rx.cmd == current_cmd) {
         motors_on_reply(line, &rx); /* before next_line() starts framing the next reply */
         next_line();
     }
@@ -237,6 +211,7 @@ static void on_packet(void)
 
 void mc_bus_service(void)
 {
+    mc_request_t next;
     uint16_t entry;
     int8_t r;
     uint8_t now = ticks;
@@ -266,11 +241,11 @@ void mc_bus_service(void)
             /* +2: the request itself (5 bytes, under 1 ms) and tick granularity */
             mc_bus_timeouts++;
             proto_status_set(&odo_status, ST_TIMEOUT);
-            motors_on_timeout(line, current.cmd);
+            motors_on_timeout(line, current_cmd);
             next_line();
         }
     }
-    while (state == BUS_IDLE && q_count != 0) {
-        start_next();
+    if (state == BUS_IDLE && tx_done() && motors_next_request(&next)) {
+        start(&next);
     }
 }

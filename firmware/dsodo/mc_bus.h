@@ -4,10 +4,12 @@
  *
  * Both controllers hear everything the supervisor sends; their TX pins share one return wire
  * and drive it only while their TX enable (RB2 / RB4 -> their INT1) is high, and a controller
- * keeps a reply in its buffer until then. So the bus runs one transaction at a time from a
- * small queue: a request without a reply (W, K, L, I, H) is done once its bytes are queued; a
- * request that expects replies names the controllers that answer (`answer`, a bit per line,
- * answered in line order). The TX enable of the first rises MC_GUARD_CYCLES after the request
+ * keeps a reply in its buffer until then. So the bus runs one transaction at a time, and
+ * holds no queue of requests: whenever it is free it asks motors.c for the next one
+ * (motors_next_request), which makes it from its state (the bring-up step, the poll that is
+ * due, a wheel setpoint not yet sent, a K or L to forward). A request without a reply (W, K,
+ * L, I, H) is done once its bytes are out; a request that expects replies names the
+ * controllers that answer (`answer`, a bit per line, answered in line order). The TX enable of the first rises MC_GUARD_CYCLES after the request
  * starts (no controller can answer before the request is complete); each reply in (or
  * MC_REPLY_TIMEOUT_TICKS without one) lowers it, and the next controller's enable rises
  * MC_GUARD_CYCLES later, so two controllers never drive the wire at once.
@@ -25,30 +27,37 @@
 #include "board.h"
 #include "proto.h"
 
-#define MC_BUS_QUEUE 8u           /* a power of two */
-#define MC_BUS_RX_QUEUE 128u      /* layer-2 entries of the return wire (PROTO_QUEUE_SIZE_OK) */
+/* Layer-2 entries of the return wire (docs/dsodo.md "Memory budget"): 8 bytes arrive in
+ * 1.4 ms at 57600 baud, while the main loop drains the queue after every interrupt (a power
+ * of two, PROTO_QUEUE_SIZE_OK). A full queue loses bytes and reports rx_queue_overflow (-11);
+ * the reply then times out (-2). */
+#define MC_BUS_RX_QUEUE 8u
 #define MC_NO_REPLY 0x00u         /* `answer` of a request nobody answers */
 #define MC_LINE(line) ((uint8_t)(1u << (line)))
 #define MC_BOTH ((uint8_t)(MC_LINE(MC_RIGHT) | MC_LINE(MC_LEFT)))
-#define MC_REQUEST_MAX 8u         /* data bytes of the largest request (K: 6) */
+#define MC_REQUEST_MAX MC_REQ_LEN_MAX /* data bytes of the longest request (K: 6) */
 #define MC_REPLY_TIMEOUT_TICKS 5u /* ticks a reply may take once its TX enable is up: a
                                      13-byte reply is 2.3 ms at 57600 baud */
 #define MC_GUARD_CYCLES ((FCY_HZ * 20UL + 500000UL) / 1000000UL) /* 20 us between enables */
 #define MC_BUS_BRG ((uint16_t)((FCY_HZ + 8UL * PROTO_BAUD) / (16UL * PROTO_BAUD) - 1UL))
 
 extern volatile uint16_t mc_bus_timeouts; /* replies that never came (debug) */
-extern uint16_t mc_bus_dropped;           /* requests refused by a full queue (debug) */
+
+/* A request for the bus. */
+typedef struct {
+    uint8_t answer;            /* MC_LINE() bits of the controllers that reply, MC_NO_REPLY */
+    uint8_t id, cmd, n;
+    uint8_t data[MC_REQUEST_MAX];
+} mc_request_t;
 
 /* UART1 on its alternate pins, the TX enables and chip selects low. */
 void mc_bus_init(void);
 /* The ID each line's controller answers with (replies are matched by it). */
 void mc_bus_set_id(uint8_t line, uint8_t id);
-/* Queue a request; answer = MC_LINE(line) bits of the controllers that reply, MC_NO_REPLY for
- * none. 1 if queued. */
-uint8_t mc_bus_submit(uint8_t answer, uint8_t id, uint8_t cmd, const uint8_t *data, uint8_t n);
-/* Nothing queued, nothing in flight. */
+/* No transaction in flight and the last request's bytes out. */
 uint8_t mc_bus_idle(void);
-/* Main loop: frame received bytes, match the reply, decide timeouts, start the next. */
+/* Main loop: frame received bytes, match the reply, decide timeouts, start the next request
+ * when the bus is free. */
 void mc_bus_service(void);
 /* The 1 ms tick (TMR1 ISR). */
 void mc_bus_isr_tick(void);
@@ -59,7 +68,9 @@ void mc_bus_select(uint8_t line, uint8_t level);
 ISR(_U1RXInterrupt);
 ISR(_U1TXInterrupt);
 
-/* What the bus reports to its user (motors.c). */
+/* What the bus asks of its user (motors.c) and reports to it. The next request when the bus
+ * is free: 1 and *r, 0 when nothing is due (n <= MC_REQUEST_MAX). */
+uint8_t motors_next_request(mc_request_t *r);
 void motors_on_reply(uint8_t line, const proto_rx_t *pkt);
 void motors_on_timeout(uint8_t line, uint8_t cmd);
 

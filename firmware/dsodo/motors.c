@@ -11,10 +11,24 @@ uint16_t motors_poll_overruns;
 static uint8_t line;              /* the controller being brought up */
 static uint8_t tries;
 static uint16_t step_at;          /* when the current bring-up step started (ms) */
-static uint8_t awaiting;          /* `A` replies outstanding in this cycle */
+static uint8_t awaiting;          /* `G` replies outstanding in this cycle */
 static uint8_t cycle_done;
 static uint16_t last_poll;
 static uint8_t stop_wanted;       /* a trip asks the main loop to stop the navigation */
+
+/* What the bus is to send next (motors_next_request makes the requests from these: the bus
+ * keeps no queue of them, docs/dsodo.md "Memory budget"). */
+enum { BRING_NONE = 0, BRING_ID, BRING_VERIFY };
+static uint8_t bring_req;         /* the bring-up step's request, not yet handed out */
+static uint8_t poll_due;          /* the broadcast `G` of this cycle, not yet handed out */
+static uint8_t halt_due;          /* MC_LINE() bits: an `H` the supervision asked for */
+static uint8_t status_due;        /* MC_LINE() bits: an `e` the supervision asked for */
+static uint8_t setpoint_due;      /* MC_LINE() bits: a setpoint to send (`S`, or `W` to re-arm) */
+static uint8_t fwd_due;           /* FWD_K / FWD_L: a K or L to forward to both controllers */
+#define FWD_K 0x01u
+#define FWD_L 0x02u
+static uint8_t fwd_k[MC_SET_GAINS_REQ_LEN];
+static uint8_t fwd_l[MC_SET_KVEL_REQ_LEN];
 
 static const uint8_t assigned_id[MC_COUNT] = {'1', '2'};
 
@@ -43,6 +57,12 @@ void motors_init(void)
     cycle_done = 0;
     last_poll = 0;
     stop_wanted = 0;
+    bring_req = BRING_NONE;
+    poll_due = 0;
+    halt_due = 0;
+    status_due = 0;
+    setpoint_due = 0;
+    fwd_due = 0;
 }
 
 static void select_line(uint16_t now_ms)
@@ -54,8 +74,6 @@ static void select_line(uint16_t now_ms)
 
 static void bring_up(uint16_t now_ms)
 {
-    uint8_t new_id;
-
     switch (motors_state) {
     case MOTORS_BOOT:
         if (now_ms >= MOTORS_BOOT_MS) {
@@ -66,17 +84,18 @@ static void bring_up(uint16_t now_ms)
         /* the controller's CN interrupt has seen the select: both still answer to '9', only
          * the selected one takes the new ID */
         if ((uint16_t)(now_ms - step_at) >= MOTORS_SELECT_MS) {
-            new_id = motors[line].id;
-            (void)mc_bus_submit(MC_NO_REPLY, PROTO_STARTUP_ID, MC_SET_ID_CMD, &new_id, 1);
+            bring_req = BRING_ID;
             step_at = now_ms;
             motors_state = MOTORS_ASSIGN;
         }
         break;
     case MOTORS_ASSIGN:
-        if (mc_bus_idle() && (uint16_t)(now_ms - step_at) >= MOTORS_SELECT_MS) {
+        /* the `I` is out (handed to the bus, its bytes sent) */
+        if (bring_req == BRING_NONE && mc_bus_idle() &&
+            (uint16_t)(now_ms - step_at) >= MOTORS_SELECT_MS) {
             mc_bus_select(line, 0);
             mc_bus_set_id(line, motors[line].id);
-            (void)mc_bus_submit(MC_LINE(line), motors[line].id, MC_READ_VERSION_CMD, 0, 0);
+            bring_req = BRING_VERIFY;
             motors_state = MOTORS_VERIFY;
         }
         break;
@@ -85,22 +104,19 @@ static void bring_up(uint16_t now_ms)
     }
 }
 
-/* Do what supervise.c decided for one controller. */
+/* Do what supervise.c decided for one controller (the `H` and `e` go when the bus is free,
+ * before anything else but the bring-up: motors_next_request). */
 static void supervise(uint8_t which, uint8_t act, int16_t report)
 {
-    motor_t *m = &motors[which];
     if (report != ST_OK) {
         proto_status_set(&odo_status, report);
     }
     if (act & SUP_DO_HALT) {
         /* `H` stops it without re-arming it, in case a `W` from elsewhere restarted it */
-        if (mc_bus_submit(MC_NO_REPLY, m->id, MC_HALT_CMD, 0, 0)) {
-            m->sent = 0;
-            m->sent_valid = 1;
-        }
+        halt_due |= MC_LINE(which);
     }
     if (act & SUP_DO_READ_STATUS) {
-        (void)mc_bus_submit(MC_LINE(which), m->id, MC_READ_STATUS_CMD, 0, 0);
+        status_due |= MC_LINE(which);
     }
     if (act & SUP_DO_STOP_ROBOT) {
         stop_wanted = 1;
@@ -175,31 +191,146 @@ uint8_t motors_fault(void)
     return 0;
 }
 
+/* The setpoint a controller is to get now: its own, or 0 while any is tripped or without
+ * heartbeat. */
+static int16_t wanted(const motor_t *m)
+{
+    return motors_fault() ? 0 : m->setpoint;
+}
+
 /* A setpoint when it changed or the controller's own stop cleared it: `S`, which never
  * re-arms an overload trip, or `W` once as the deliberate re-arm; none to a tripped controller
- * or one without heartbeat, and 0 to the others meanwhile. */
-static void send_setpoints(void)
+ * or one without heartbeat, and 0 to the others meanwhile. Marked due here, made when the bus
+ * is free (setpoint_request), from what holds then. */
+static void mark_setpoints(void)
 {
     uint8_t i;
-    uint8_t cmd;
-    uint8_t data[MC_SET_SPEED_REQ_LEN];
-    uint8_t paused = motors_fault();
     for (i = 0; i < MC_COUNT; i++) {
         motor_t *m = &motors[i];
-        int16_t want = paused ? 0 : m->setpoint;
         if (!sup_may_send(&m->sup)) {
             continue;
         }
-        if (!m->sent_valid || m->sent != want || sup_must_send(&m->sup)) {
-            proto_put_u16(data, (uint16_t)want);
-            cmd = sup_rearming(&m->sup) ? MC_SET_SPEED_CMD : MC_SET_SPEED_NO_REARM_CMD;
-            if (mc_bus_submit(MC_NO_REPLY, m->id, cmd, data, sizeof data)) {
-                m->sent = want;
-                m->sent_valid = 1;
-                sup_sent(&m->sup);
-            }
+        if (!m->sent_valid || m->sent != wanted(m) || sup_must_send(&m->sup)) {
+            setpoint_due |= MC_LINE(i);
         }
     }
+}
+
+static uint8_t setpoint_request(mc_request_t *r)
+{
+    uint8_t i;
+    for (i = 0; i < MC_COUNT; i++) {
+        motor_t *m = &motors[i];
+        int16_t want;
+        if (!(setpoint_due & MC_LINE(i))) {
+            continue;
+        }
+        setpoint_due = (uint8_t)(setpoint_due & ~MC_LINE(i));
+        if (!sup_may_send(&m->sup)) {
+            continue;            /* tripped or without heartbeat since it was marked */
+        }
+        want = wanted(m);
+        r->answer = MC_NO_REPLY;
+        r->id = m->id;
+        r->cmd = sup_rearming(&m->sup) ? MC_SET_SPEED_CMD : MC_SET_SPEED_NO_REARM_CMD;
+        r->n = MC_SET_SPEED_REQ_LEN;
+        proto_put_u16(r->data, (uint16_t)want);
+        m->sent = want;
+        m->sent_valid = 1;
+        sup_sent(&m->sup);
+        return 1;
+    }
+    return 0;
+}
+
+/* A request of one controller that the supervision asked for (`H` or `e`). */
+static uint8_t supervision_request(mc_request_t *r)
+{
+    uint8_t i;
+    for (i = 0; i < MC_COUNT; i++) {
+        motor_t *m = &motors[i];
+        r->id = m->id;
+        if (halt_due & MC_LINE(i)) {
+            halt_due = (uint8_t)(halt_due & ~MC_LINE(i));
+            r->answer = MC_NO_REPLY;
+            r->cmd = MC_HALT_CMD;
+            m->sent = 0;
+            m->sent_valid = 1;
+            return 1;
+        }
+        if (status_due & MC_LINE(i)) {
+            status_due = (uint8_t)(status_due & ~MC_LINE(i));
+            r->answer = MC_LINE(i);
+            r->cmd = MC_READ_STATUS_CMD;
+            return 1;
+        }
+    }
+    return 0;
+}
+
+/* A K or L to both controllers (broadcast ID, no reply). */
+static uint8_t forward_request(mc_request_t *r)
+{
+    const uint8_t *data;
+    uint8_t i;
+
+    r->answer = MC_NO_REPLY;
+    r->id = PROTO_BROADCAST_ID;
+    if (fwd_due & FWD_K) {
+        fwd_due = (uint8_t)(fwd_due & ~FWD_K);
+        r->cmd = MC_SET_GAINS_CMD;
+        r->n = MC_SET_GAINS_REQ_LEN;
+        data = fwd_k;
+    } else if (fwd_due & FWD_L) {
+        fwd_due = (uint8_t)(fwd_due & ~FWD_L);
+        r->cmd = MC_SET_KVEL_CMD;
+        r->n = MC_SET_KVEL_REQ_LEN;
+        data = fwd_l;
+    } else {
+        return 0;
+    }
+    for (i = 0; i < r->n; i++) {
+        r->data[i] = data[i];
+    }
+    return 1;
+}
+
+uint8_t motors_next_request(mc_request_t *r)
+{
+    r->n = 0;
+    if (bring_req == BRING_ID) {
+        /* both controllers still answer to '9': only the selected one takes it */
+        bring_req = BRING_NONE;
+        r->answer = MC_NO_REPLY;
+        r->id = PROTO_STARTUP_ID;
+        r->cmd = MC_SET_ID_CMD;
+        r->n = MC_SET_ID_REQ_LEN;
+        r->data[0] = motors[line].id;
+        return 1;
+    }
+    if (bring_req == BRING_VERIFY) {
+        bring_req = BRING_NONE;
+        r->answer = MC_LINE(line);
+        r->id = motors[line].id;
+        r->cmd = MC_READ_VERSION_CMD;
+        return 1;
+    }
+    if (supervision_request(r)) {
+        return 1;
+    }
+    if (poll_due) {
+        /* one broadcast `G`, answered by each controller in turn: counts of one instant */
+        poll_due = 0;
+        awaiting = MC_COUNT;
+        r->answer = MC_BOTH;
+        r->id = PROTO_BROADCAST_ID;
+        r->cmd = MC_READ_ALL_STATE_CMD;
+        return 1;
+    }
+    if (motors_state == MOTORS_RUN && setpoint_request(r)) {
+        return 1;
+    }
+    return forward_request(r);
 }
 
 void motors_tick(uint16_t now_ms)
@@ -212,17 +343,14 @@ void motors_tick(uint16_t now_ms)
     }
     if ((uint16_t)(now_ms - last_poll) >= MOTORS_POLL_MS) {
         last_poll = now_ms;
-        if (awaiting != 0) {
+        if (awaiting != 0 || poll_due) {
             motors_poll_overruns++;   /* the bus is behind: skip this poll */
             return;
         }
-        /* one broadcast `G`, answered by each controller in turn: counts of one instant */
         for (i = 0; i < MC_COUNT; i++) {
             motors[i].fresh = 0;
         }
-        if (mc_bus_submit(MC_BOTH, PROTO_BROADCAST_ID, MC_READ_ALL_STATE_CMD, 0, 0)) {
-            awaiting = MC_COUNT;
-        }
+        poll_due = 1;                 /* the bus sends it as soon as it is free */
     }
 }
 
@@ -240,7 +368,7 @@ void motors_set_speeds(int16_t right, int16_t left)
     motors[MC_RIGHT].setpoint = right;
     motors[MC_LEFT].setpoint = left;
     if (motors_state == MOTORS_RUN) {
-        send_setpoints();
+        mark_setpoints();
     }
 }
 
@@ -263,5 +391,21 @@ void motors_rearm(void)
 
 uint8_t motors_broadcast(uint8_t cmd, const uint8_t *data, uint8_t n)
 {
-    return mc_bus_submit(MC_NO_REPLY, PROTO_BROADCAST_ID, cmd, data, n);
+    uint8_t *slot;
+    uint8_t i;
+
+    if (cmd == MC_SET_GAINS_CMD && n == MC_SET_GAINS_REQ_LEN) {
+        slot = fwd_k;
+        fwd_due |= FWD_K;
+    } else if (cmd == MC_SET_KVEL_CMD && n == MC_SET_KVEL_REQ_LEN) {
+        slot = fwd_l;
+        fwd_due |= FWD_L;
+    } else {
+        return 0;
+    }
+    /* one waiting K (or L) at most: a newer one replaces it, the controllers get the last */
+    for (i = 0; i < n; i++) {
+        slot[i] = data[i];
+    }
+    return 1;
 }

@@ -27,18 +27,19 @@ enum motors_state {
     MOTORS_FAILED    /* a controller never answered: the robot does not move */
 };
 
+/* Widest members first: no padding on the dsPIC. */
 typedef struct {
-    uint8_t id;             /* the ID assigned ('1', '2') */
-    uint8_t ok;             /* verified with `R` */
-    int16_t speed;          /* mm/s, last `A` reply */
+    int32_t counts;         /* encoder counts of the last `G` reply (since the previous one) */
+    int16_t speed;          /* mm/s, last `G` reply */
     int16_t current;        /* mA */
-    int32_t counts;         /* encoder counts of the last `A` reply (since the previous one) */
-    uint8_t fresh;          /* an `A` reply of this cycle is in */
     int16_t setpoint;       /* mm/s the navigation wants */
     int16_t sent;           /* mm/s last sent (`S`, or `W` to re-arm) */
-    uint8_t sent_valid;
     uint16_t timeouts;
     sup_t sup;              /* what its poll replies said of its safety stops */
+    uint8_t id;             /* the ID assigned ('1', '2') */
+    uint8_t ok;             /* verified with `R` */
+    uint8_t fresh;          /* a `G` reply of this cycle is in */
+    uint8_t sent_valid;
 } motor_t;
 
 extern motor_t motors[MC_COUNT];
@@ -48,7 +49,7 @@ extern uint16_t motors_poll_overruns; /* a cycle whose polls were not answered i
 void motors_init(void);
 /* Main loop, once per 1 ms tick: bring-up steps, the 10 ms poll. */
 void motors_tick(uint16_t now_ms);
-/* 1 once per poll cycle when both `A` replies are in (counts then in motors[].counts). */
+/* 1 once per poll cycle when both `G` replies are in (counts then in motors[].counts). */
 uint8_t motors_cycle_ready(void);
 /* Wheel setpoints (mm/s); one goes to a controller (`S`, which never re-arms an overload trip)
  * when its setpoint changed or its own safety stop cleared it - never to a tripped controller,
@@ -61,7 +62,8 @@ uint8_t motors_fault(void);
 /* The deliberate re-arm of tripped controllers (a navigation command of the main board): each
  * gets its next setpoint with `W`, which re-arms its overload guard. */
 void motors_rearm(void);
-/* Forward a command to both controllers at once (broadcast ID), e.g. `K` or `L`. */
+/* Forward `K` or `L` to both controllers at once (broadcast ID) when the bus is free; a newer
+ * one replaces one not yet sent. 0 for another command or length. */
 uint8_t motors_broadcast(uint8_t cmd, const uint8_t *data, uint8_t n);
 
 #endif /* MOTORS_H */

@@ -53,7 +53,7 @@ void nav_pid_set_gains(nav_pid_t *p, int16_t kp, int16_t ki, int16_t kd)
 void nav_pid_init(nav_pid_t *p, int16_t kp, int16_t ki, int16_t kd, int32_t out_max)
 {
     nav_pid_set_gains(p, kp, ki, kd);
-    p->out_max = clamp32(out_max, 0, NAV_PID_OUT_LIMIT);
+    p->out_max = (int16_t)clamp32(out_max, 0, NAV_PID_OUT_LIMIT);
     nav_pid_reset(p);
 }
 
@@ -65,11 +65,11 @@ int32_t nav_pid_step(nav_pid_t *p, int32_t error)
     int32_t de, tp, ti, td, q, r;
 
     if (!p->primed) {
-        p->prev = e;
+        p->prev = (int16_t)e;
         p->primed = 1;
     }
     de = e - p->prev; /* |de| <= 65534 */
-    p->prev = e;
+    p->prev = (int16_t)e; /* |e| <= ERROR_MAX */
 
     if (ki != 0) {
         /* |ki sum| <= out_max * 10000 <= 327 670 000: fits, and the term alone stays within

@@ -76,8 +76,9 @@
 
 typedef struct {
     int16_t kp, ki, kd;
-    int32_t sum, prev;
-    int32_t out_max;
+    int32_t sum;
+    int16_t prev;     /* the last error, clamped to +-32767 */
+    int16_t out_max;  /* 0 .. NAV_PID_OUT_LIMIT */
     uint8_t primed;
 } nav_pid_t;
 
@@ -92,15 +93,17 @@ int32_t nav_pid_step(nav_pid_t *p, int32_t error);
 
 enum { NAV_STOP = 0, NAV_FREE = 1, NAV_CARTESIAN = 2, NAV_POLAR = 3 };  /* seed modes A, B, C */
 
+/* The members are ordered widest first: on the dsPIC a byte between two words costs a byte of
+ * padding (docs/dsodo.md "Memory budget"). */
 typedef struct {
-    uint8_t mode;
+    float x_des, y_des;    /* mm, B/C target */
+    float dist_mes;        /* mm to the target, B/C; < 0 until the first distance tick */
     int16_t vel_des;       /* mm/s mean speed: mode A as set; B/C from the distance PID */
     int16_t v_max;         /* mm/s cruise limit of B/C (default NAV_V_MAX 300) */
     int16_t theta_des;     /* deg x 10 */
-    float x_des, y_des;    /* mm, B/C target */
-    float dist_mes;        /* mm to the target, B/C; < 0 until the first distance tick */
     int16_t delta_v;       /* mm/s, angle PID output */
     int16_t vel_r, vel_l;  /* wheel setpoints for the motor controllers, mm/s, within +-999 */
+    uint8_t mode;
     uint8_t arrived;       /* B/C: target reached (dist < NAV_ARRIVE_MM); vel 0 then */
     nav_pid_t angle, dist;
 } nav_t;

@@ -52,7 +52,6 @@ void odo_init(odo_t *o, float axle_mm, float ksp_r, float ksp_l)
     o->theta_rad = 0.0f;
     o->axle_mm = 0.0f;
     o->s_min_mm = ODO_S_MIN_MM;
-    o->dist_mm = 0.0f;
     odo_set_geometry(o, axle_mm, ksp_r, ksp_l);
 }
 
@@ -80,7 +79,6 @@ uint8_t odo_update(odo_t *o, int32_t counts_r, int32_t counts_l)
         /* nearly straight: along theta, heading kept */
         o->x_mm += ds * cosf(o->theta_rad);
         o->y_mm += ds * sinf(o->theta_rad);
-        o->dist_mm += abs_f(ds);
         return ODO_STRAIGHT;
     }
     if (abs_f(sum) < o->s_min_mm) {
@@ -97,7 +95,6 @@ uint8_t odo_update(odo_t *o, int32_t counts_r, int32_t counts_l)
         o->x_mm += chord * cosf(mid);
         o->y_mm += chord * sinf(mid);
         o->theta_rad = odo_wrap_rad(o->theta_rad + dth);
-        o->dist_mm += abs_f(ds);
     }
     return ODO_ARC;
 }

@@ -66,7 +66,6 @@ typedef struct {
     float axle_mm;                /* b */
     float ksp_r, ksp_l;           /* mm per encoder count, right / left */
     float s_min_mm;               /* S_min, default ODO_S_MIN_MM */
-    float dist_mm;                /* distance travelled by the centre, absolute sum */
 } odo_t;
 
 /* The case odo_update() took. */
@@ -82,11 +81,11 @@ void odo_init(odo_t *o, float axle_mm, float ksp_r, float ksp_l);
 /* New axle and mm per count ('M'); the pose is kept. An axle that is not > 0 (or NaN) leaves
  * the axle unchanged (the 'M' command's range is 1 um and up). */
 void odo_set_geometry(odo_t *o, float axle_mm, float ksp_r, float ksp_l);
-/* Set the pose; theta is wrapped to [-pi, pi). The distance is kept. */
+/* Set the pose; theta is wrapped to [-pi, pi). */
 void odo_set_pose(odo_t *o, float x_mm, float y_mm, float theta_rad);
 /* One update with the counts since the previous one; returns the case (ODO_*). Both counts 0:
- * ODO_STILL, nothing changes. dist_mm grows by |S_R + S_L| / 2 (not in a pivot, where the
- * centre stands). With no valid axle (odo_init given axle <= 0) every movement is straight. */
+ * ODO_STILL, nothing changes. With no valid axle (odo_init given axle <= 0) every movement is
+ * straight. */
 uint8_t odo_update(odo_t *o, int32_t counts_r, int32_t counts_l);
 /* theta in degrees x 10, rounded half away from zero, in [-1800, 1800). */
 int16_t odo_theta_d10(const odo_t *o);

@@ -9,6 +9,7 @@ fieldmap_t robot_map;
 nav_t robot_nav;
 seq_t robot_seq;
 uint8_t robot_obstacle;
+uint8_t robot_start_pending;
 int16_t robot_pulses_r, robot_pulses_l;
 uint16_t robot_cycles;
 int16_t robot_x_mm, robot_y_mm, robot_theta_d10;
@@ -49,6 +50,7 @@ void robot_init(void)
     nav_init(&robot_nav);
     seq_init(&robot_seq);
     robot_obstacle = 0;
+    robot_start_pending = 0;
     robot_pulses_r = 0;
     robot_pulses_l = 0;
     robot_cycles = 0;
@@ -63,11 +65,14 @@ void robot_stop(void)
     if (robot_seq.state == SEQ_RUNNING || robot_seq.state == SEQ_BLOCKED) {
         seq_abort(&robot_seq, &robot_nav);
     }
+    robot_start_pending = 0; /* a `#` not started yet does not start either */
     nav_stop(&robot_nav);
 }
 
-/* The sensor looks ahead: its obstacle goes on the map that far in front of the robot. */
-static void mark_obstacle(void)
+/* The sensor looks ahead: its obstacle goes on the map that far in front of the robot. Not
+ * inlined into robot_cycle: its float temporaries would stay in the cycle's frame under the
+ * sequencer's deepest call (docs/dsodo.md "Memory budget"). */
+static void __attribute__((noinline)) mark_obstacle(void)
 {
     float ahead = (float)ROBOT_SENSOR_AHEAD_MM;
     float x = robot_odo.x_mm + ahead * cosf(robot_odo.theta_rad);
@@ -77,6 +82,14 @@ static void mark_obstacle(void)
 
 void robot_cycle(uint32_t now_ms, int32_t counts_r, int32_t counts_l, uint8_t obstacle)
 {
+    /* A `#` starts the program here, from the pose before this cycle's update: its first
+     * command reaches the wheels with this cycle's PIDs, as if it had started at once (the
+     * command handler does not run the sequencer itself: its stack stays shallow, docs/dsodo.md
+     * "Memory budget"). */
+    if (robot_start_pending) {
+        robot_start_pending = 0;
+        seq_start(&robot_seq, &robot_nav, &robot_odo, now_ms);
+    }
     robot_pulses_r = clamp16(counts_r);
     robot_pulses_l = clamp16(counts_l);
     (void)odo_update(&robot_odo, counts_r, counts_l);

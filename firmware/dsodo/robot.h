@@ -22,6 +22,7 @@ extern fieldmap_t robot_map;
 extern nav_t robot_nav;
 extern seq_t robot_seq;
 extern uint8_t robot_obstacle;       /* the sensor's level at the last cycle */
+extern uint8_t robot_start_pending;  /* `#` received: the sequence starts with the next cycle */
 extern int16_t robot_pulses_r, robot_pulses_l; /* counts of the last cycle */
 extern uint16_t robot_cycles;
 extern int16_t robot_x_mm, robot_y_mm, robot_theta_d10; /* the pose, rounded, for telemetry */

@@ -20,7 +20,8 @@ $(BUILD)/obj/dsodo/tests/%.o: dsodo/tests/%.c
 	$(HOSTCC) $(CFLAGS) $(CPPFLAGS_dsodo_tests) -c $< -o $@
 
 ifneq ($(strip $(DSODO_TEST_SRCS)),)
-$(BUILD)/test_dsodo: $(DSODO_TEST_OBJS) $(DSODO_LOGIC_OBJS) $(BUILD)/obj/common/tests/unit_test.o
+$(BUILD)/test_dsodo: $(DSODO_TEST_OBJS) $(DSODO_LOGIC_OBJS) $(BUILD)/obj/common/tests/unit_test.o \
+                     $(BUILD)/obj/common/proto_codec.o
 	$(HOSTCC) $(LDFLAGS) $^ -o $@ $(LDLIBS)
 
 TESTS += $(BUILD)/test_dsodo
@@ -54,8 +55,10 @@ endif
 XC16_DSODO_SRCS := $(DSODO_LOGIC:%=dsodo/%.c) $(DSODO_DRIVERS:%=dsodo/%.c) dsodo/config_bits.c \
                    $(patsubst $(BUILD)/obj/%.o,%.c,$(PROTO_OBJS))
 XC16_DSODO_CFLAGS := -mcpu=30F3013 -omf=elf -std=gnu99 -O1 -Wall -Wextra -Idsodo -Icommon
-# The least room the link must leave for the stack (make budget counts at least this much).
-XC16_STACK_DSODO := 256
+# The least room the link must leave for the stack: the budget's stack reserve (make budget:
+# the worst-case estimate and its margin, docs/dsodo.md "Memory budget"), so the link fails as
+# soon as static data grows into it.
+XC16_STACK_DSODO := 236
 XC16_DSODO_LDFLAGS := -mcpu=30F3013 -omf=elf \
                       -Wl,--script=p30F3013.gld,--heap=0,--stack=$(XC16_STACK_DSODO) \
                       -Wl,-Map=$(ROOT)/build/xc16/dsodo.map,--report-mem -lm

@@ -46,33 +46,35 @@ static void finish(seq_t *s, nav_t *n)
     s->state = SEQ_DONE;
 }
 
-/* The navigation command of a step (none for W and E); 1 if the step completes at once. On a
+/* The navigation command of step i (none for W and E); 1 if the step completes at once. On a
  * resume D goes on with its remaining distance and o keeps the heading it already set. */
-static uint8_t command(nav_t *n, const odo_t *pose, const seq_step_t *st, uint8_t resume)
+static uint8_t command(const seq_t *s, uint8_t i, nav_t *n, const odo_t *pose, uint8_t resume)
 {
-    switch (st->prim) {
+    int16_t p1 = s->p1[i];
+
+    switch (s->prim[i]) {
     case SEQ_HALT:
         nav_stop(n);
         return 1;
     case SEQ_SPEED:
-        nav_free_run(n, st->p1);
+        nav_free_run(n, p1);
         return 1;
     case SEQ_DISTANCE:
-        nav_polar(n, pose, resume ? remaining_mm(n, pose) : st->p1);
+        nav_polar(n, pose, resume ? remaining_mm(n, pose) : p1);
         return 0;
     case SEQ_HEADING:
         nav_free_run(n, 0);
-        nav_set_heading(n, deg_to_d10(st->p1));
+        nav_set_heading(n, deg_to_d10(p1));
         return 0;
     case SEQ_TURN:
         nav_free_run(n, 0);
         if (!resume) {
-            nav_turn_by(n, deg_to_d10(st->p1));
+            nav_turn_by(n, deg_to_d10(p1));
         }
         return 0;
     case SEQ_TURN_XY: {
-        float dx = (float)st->p1 - pose->x_mm;
-        float dy = (float)st->p2 - pose->y_mm;
+        float dx = (float)p1 - pose->x_mm;
+        float dy = (float)s->p2[i] - pose->y_mm;
         nav_free_run(n, 0);
         if (dx * dx + dy * dy >= (float)NAV_ARRIVE_MM * (float)NAV_ARRIVE_MM) {
             nav_set_heading(n, nav_rad_to_d10(atan2f(dy, dx)));
@@ -80,7 +82,7 @@ static uint8_t command(nav_t *n, const odo_t *pose, const seq_step_t *st, uint8_
         return 0;
     }
     case SEQ_GOTO_XY:
-        nav_goto(n, (float)st->p1, (float)st->p2);
+        nav_goto(n, (float)p1, (float)s->p2[i]);
         return 0;
     default: /* SEQ_WAIT, SEQ_END: no navigation command */
         return 0;
@@ -94,8 +96,8 @@ static void resume_wait(const seq_t *s, nav_t *n, const odo_t *pose)
     uint8_t i = s->pc;
     while (i > 0) {
         i--;
-        if (s->step[i].prim != SEQ_WAIT) {
-            (void)command(n, pose, &s->step[i], 1);
+        if (s->prim[i] != SEQ_WAIT) {
+            (void)command(s, i, n, pose, 1);
             return;
         }
     }
@@ -105,22 +107,22 @@ static void resume_wait(const seq_t *s, nav_t *n, const odo_t *pose)
  * once and the next one follows. */
 static uint8_t issue(seq_t *s, nav_t *n, const odo_t *pose, uint32_t now_ms, uint8_t resume)
 {
-    const seq_step_t *st = &s->step[s->pc];
+    uint8_t prim = s->prim[s->pc];
     s->t_step_ms = now_ms;
     s->settled = 0;
-    if (st->prim == SEQ_END) {
+    if (prim == SEQ_END) {
         finish(s, n);
         return 0;
     }
-    if (st->prim == SEQ_WAIT) {
+    if (prim == SEQ_WAIT) {
         if (resume) {
             resume_wait(s, n, pose); /* wait_left_ms is what was left at the block */
         } else {
-            s->wait_left_ms = (uint16_t)st->p1;
+            s->wait_left_ms = (uint16_t)s->p1[s->pc];
         }
         return 0;
     }
-    return command(n, pose, st, resume);
+    return command(s, s->pc, n, pose, resume);
 }
 
 /* Issue steps from pc on until one has to wait for its completion (or the program ends). */
@@ -142,7 +144,7 @@ static void run_from_pc(seq_t *s, nav_t *n, const odo_t *pose, uint32_t now_ms, 
 
 static uint8_t step_done(seq_t *s, const nav_t *n, const odo_t *pose, uint32_t now_ms)
 {
-    switch (s->step[s->pc].prim) {
+    switch (s->prim[s->pc]) {
     case SEQ_DISTANCE:
     case SEQ_GOTO_XY:
         return n->arrived;
@@ -168,9 +170,9 @@ void seq_init(seq_t *s)
 {
     uint8_t i;
     for (i = 0; i < SEQ_STEPS; i++) {
-        s->step[i].prim = SEQ_END;
-        s->step[i].p1 = 0;
-        s->step[i].p2 = 0;
+        s->prim[i] = SEQ_END;
+        s->p1[i] = 0;
+        s->p2[i] = 0;
     }
     s->state = SEQ_IDLE;
     s->pc = 0;
@@ -185,9 +187,9 @@ int8_t seq_store(seq_t *s, uint8_t index, uint8_t prim, int16_t p1, int16_t p2)
     if (index >= SEQ_STEPS || !known_primitive(prim)) {
         return -1;
     }
-    s->step[index].prim = prim;
-    s->step[index].p1 = p1;
-    s->step[index].p2 = p2;
+    s->prim[index] = prim;
+    s->p1[index] = p1;
+    s->p2[index] = p2;
     return 0;
 }
 
@@ -196,7 +198,7 @@ void seq_start(seq_t *s, nav_t *n, const odo_t *pose, uint32_t now_ms)
     s->pc = 0;
     s->state = SEQ_RUNNING;
     s->wait_left_ms = 0;
-    s->clear_since_ms = now_ms;
+    s->clear_since_ms = (uint16_t)now_ms;
     run_from_pc(s, n, pose, now_ms, 0);
 }
 
@@ -211,11 +213,13 @@ void seq_tick(seq_t *s, nav_t *n, const odo_t *pose, uint32_t now_ms, uint8_t ob
     if (s->state == SEQ_RUNNING) {
         if (obstacle) {
             s->state = SEQ_BLOCKED;
-            s->clear_since_ms = now_ms;
+            s->clear_since_ms = (uint16_t)now_ms;
             nav_stop(n);
-            if (s->pc < SEQ_STEPS && s->step[s->pc].prim == SEQ_WAIT) {
+            if (s->pc < SEQ_STEPS && s->prim[s->pc] == SEQ_WAIT) {
                 uint32_t spent = (uint32_t)(now_ms - s->t_step_ms);
-                s->wait_left_ms = spent >= s->wait_left_ms ? 0u : s->wait_left_ms - spent;
+                s->wait_left_ms = spent >= s->wait_left_ms
+                                      ? 0u
+                                      : (uint16_t)(s->wait_left_ms - (uint16_t)spent);
             }
             return;
         }
@@ -227,10 +231,10 @@ void seq_tick(seq_t *s, nav_t *n, const odo_t *pose, uint32_t now_ms, uint8_t ob
         }
     } else if (s->state == SEQ_BLOCKED) {
         if (obstacle) {
-            s->clear_since_ms = now_ms;
+            s->clear_since_ms = (uint16_t)now_ms;
             return;
         }
-        if ((uint32_t)(now_ms - s->clear_since_ms) >= SEQ_CLEAR_MS) {
+        if ((uint16_t)((uint16_t)now_ms - s->clear_since_ms) >= SEQ_CLEAR_MS) {
             s->state = SEQ_RUNNING;
             run_from_pc(s, n, pose, now_ms, 1);
         }

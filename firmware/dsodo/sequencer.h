@@ -43,7 +43,9 @@
 #include "nav.h"
 #include "odometry.h"
 
-#define SEQ_STEPS 32
+/* Steps of a program: the catalogue's set_step index 0..15. Twice a UMBmark square (a P and a
+ * T per corner and the END: 8); 5 bytes of RAM each (docs/dsodo.md "Memory budget"). */
+#define SEQ_STEPS 16
 #define SEQ_CLEAR_MS 500u           /* the obstacle must be gone this long before resuming */
 #define SEQ_HEADING_TOL_D10 10      /* O, o, T: within 1 deg ... */
 #define SEQ_SETTLE_TICKS 10u        /* ... for this many consecutive ticks */
@@ -60,19 +62,19 @@ enum {
     SEQ_END = 'E'
 };
 
-typedef struct {
-    uint8_t prim;
-    int16_t p1, p2;
-} seq_step_t;
-
 enum { SEQ_IDLE = 0, SEQ_RUNNING = 1, SEQ_BLOCKED = 2, SEQ_DONE = 3 };
 
+/* The steps are stored as three arrays, not as an array of {prim, p1, p2}: on the dsPIC such a
+ * struct is 6 bytes (p1 on an even address), the arrays take the 5 a step needs. */
 typedef struct {
-    seq_step_t step[SEQ_STEPS];
+    int16_t p1[SEQ_STEPS], p2[SEQ_STEPS];
+    uint8_t prim[SEQ_STEPS];
     uint8_t state, pc;
     uint32_t t_step_ms;     /* when the current step started */
-    uint32_t wait_left_ms;  /* a WAIT interrupted by an obstacle keeps its remaining time */
-    uint32_t clear_since_ms;
+    uint16_t wait_left_ms;  /* a WAIT (at most 65535 ms) interrupted by an obstacle keeps its
+                               remaining time */
+    uint16_t clear_since_ms; /* the low 16 bits of the last tick the obstacle was seen: the
+                                500 ms that must follow are measured wrap-safe in 16 bits */
     uint8_t settled;        /* ticks the heading has been within tolerance */
 } seq_t;
 

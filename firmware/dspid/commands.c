@@ -29,16 +29,21 @@ static const proto_command_t commands_check_only[MC_COMMAND_COUNT] = {
 /* The version reply must fit one packet. */
 typedef char version_fits_a_packet[(sizeof(DSPID_VERSION) - 1u <= PROTO_MAX_DATA) ? 1 : -1];
 
+/* The port validates only until the controller is enabled, then runs the commands. */
+static const proto_port_config_t port_check_only = {commands_check_only, MC_COMMAND_COUNT, 0,
+                                                     &mc_status};
+static const proto_port_config_t port_run = {commands_run, MC_COMMAND_COUNT, 0, &mc_status};
+
 void commands_init(void)
 {
     mc_status.code = ST_OK;
-    proto_port_init(&mc_port, PROTO_STARTUP_ID, commands_check_only, MC_COMMAND_COUNT, 0,
-                    &mc_status, rx_entries, PROTO_MC_RX_QUEUE_SIZE, rx_data, sizeof rx_data);
+    proto_port_init(&mc_port, PROTO_STARTUP_ID, &port_check_only, rx_entries,
+                    PROTO_MC_RX_QUEUE_SIZE, rx_data, sizeof rx_data);
 }
 
 void commands_enable(void)
 {
-    mc_port.table = commands_run;
+    mc_port.cfg = &port_run;
 }
 
 /* A reply carries this controller's ID and the request's Cmd. */

@@ -31,8 +31,8 @@ const debug_var_t debug_vars[] = {
     {"kd", &control.kd, DBG_I16},
     {"tx_dropped", &uart1_tx_dropped, DBG_U16},
     {"rx_lost", &mc_port.q.lost, DBG_U8},
-    {"rx_head", &mc_port.q.head, DBG_U16},
-    {"rx_tail", &mc_port.q.tail, DBG_U16},
+    {"rx_head", &mc_port.q.head, DBG_U8},
+    {"rx_tail", &mc_port.q.tail, DBG_U8},
 };
 
 const uint8_t debug_var_count = (uint8_t)(sizeof debug_vars / sizeof debug_vars[0]);

@@ -39,6 +39,7 @@ static size_t ntaken;
 
 static proto_status_t status;
 static proto_port_t port;
+static proto_port_config_t port_config;
 static volatile uint16_t port_queue[PROTO_MC_RX_QUEUE_SIZE > PROTO_SUPERVISOR_RX_QUEUE_SIZE
                                         ? PROTO_MC_RX_QUEUE_SIZE
                                         : PROTO_SUPERVISOR_RX_QUEUE_SIZE];
@@ -133,15 +134,16 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
     /* the node's own sizes: its queue (rx_queue_size) and what its receiver keeps */
     queue_size = fuzz_node_queue_size(cfg.node);
     if (cfg.node == FUZZ_NODE_MC) {
-        proto_port_init(&port, cfg.id, mc_table, (uint8_t)(sizeof mc_table / sizeof mc_table[0]),
-                        cfg.status_offset, &status, port_queue, queue_size, port_data,
-                        fuzz_node_data_size(cfg.node));
+        port_config.table = mc_table;
+        port_config.count = (uint8_t)(sizeof mc_table / sizeof mc_table[0]);
     } else {
-        proto_port_init(&port, cfg.id, supervisor_table,
-                        (uint8_t)(sizeof supervisor_table / sizeof supervisor_table[0]),
-                        cfg.status_offset, &status, port_queue, queue_size, port_data,
-                        fuzz_node_data_size(cfg.node));
+        port_config.table = supervisor_table;
+        port_config.count = (uint8_t)(sizeof supervisor_table / sizeof supervisor_table[0]);
     }
+    port_config.status_offset = cfg.status_offset;
+    port_config.status = &status;
+    proto_port_init(&port, cfg.id, &port_config, port_queue, queue_size, port_data,
+                    fuzz_node_data_size(cfg.node));
 
     for (i = 0; i < n; i++) {
         const fuzz_tok_t *t = &tokens[i];

@@ -37,6 +37,10 @@ I2C_ADDRESS = int(default_catalog().constants["supervisor_i2c_address"])
 # dsODO's states, as its debug interface reports them (firmware/dsodo/motors.h, sequencer.h).
 MOTORS_RUN, MOTORS_FAILED = 4, 5
 SEQ_IDLE, SEQ_RUNNING, SEQ_BLOCKED, SEQ_DONE = 0, 1, 2, 3
+# The sequencer's steps: set_step's index range in the catalogue (SEQ_STEPS in sequencer.h).
+_INDEX = next(f for f in default_catalog().nodes["supervisor"].by_cmd()["s"].request
+              if f.name == "index")
+SEQ_STEPS = int(_INDEX.max if _INDEX.max is not None else 0) + 1
 
 
 class RobotError(RuntimeError):
@@ -230,10 +234,10 @@ class RobotDriver:
     def load_sequence(self, steps: Iterable[Step | tuple]) -> int:
         """Store the steps (an END is appended when room is left); how many were sent."""
         steps = [s if isinstance(s, Step) else Step(*s) for s in steps]
-        if len(steps) < 32:
+        if len(steps) < SEQ_STEPS:
             steps.append(Step("E"))
-        if len(steps) > 32:
-            raise ValueError(f"a sequence has at most 32 steps, got {len(steps)}")
+        if len(steps) > SEQ_STEPS:
+            raise ValueError(f"a sequence has at most {SEQ_STEPS} steps, got {len(steps)}")
         for i, s in enumerate(steps):
             self.send("set_step", index=i, primitive=s.primitive, p1=s.p1, p2=s.p2)
             self.run_ms(3)

@@ -18,6 +18,7 @@ static int16_t status_when_called;
 
 static proto_status_t status;
 static proto_port_t port;
+static proto_port_config_t config;
 static volatile uint16_t queue[QUEUE_SIZE];
 static uint8_t port_data[PROTO_MAX_DATA];
 
@@ -59,8 +60,11 @@ static void setup(int16_t status_offset)
     seen_n = 0;
     status_when_called = 1;
     status.code = 0;
-    proto_port_init(&port, MY_ID, table, (uint8_t)(sizeof table / sizeof table[0]),
-                    status_offset, &status, queue, QUEUE_SIZE, port_data, sizeof port_data);
+    config.table = table;
+    config.count = (uint8_t)(sizeof table / sizeof table[0]);
+    config.status_offset = status_offset;
+    config.status = &status;
+    proto_port_init(&port, MY_ID, &config, queue, QUEUE_SIZE, port_data, sizeof port_data);
 }
 
 static void isr_bytes(const uint8_t *b, size_t n)
@@ -162,7 +166,9 @@ static void test_a_packet_longer_than_the_port_keeps_is_minus_8_plus_offset(void
 
     calls = 0;
     status.code = 0;
-    proto_port_init(&port, MY_ID, echo, 2, -100, &status, q16, 16, d2, sizeof d2);
+    static const proto_port_config_t echo_config = {echo, 2, -100, &status};
+
+    proto_port_init(&port, MY_ID, &echo_config, q16, 16, d2, sizeof d2);
     isr_packet(MY_ID, 'z', three, 2);
     proto_port_poll(&port);
     CHECK_EQ(calls, 1);

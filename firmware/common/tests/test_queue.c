@@ -101,7 +101,10 @@ static void test_a_small_queue_holds_its_size_minus_one(void)
     proto_queue_init(&q, small, 4);
     CHECK_EQ(proto_queue_put(&q, 'a'), 1);
     CHECK_EQ(proto_queue_put(&q, 'b'), 1);
+    CHECK_EQ(proto_queue_full(&q), 0);
     CHECK_EQ(proto_queue_put(&q, 'c'), 1);
+    CHECK_EQ(proto_queue_full(&q), 1);
+    CHECK_EQ(q.lost, 0); /* asking loses nothing */
     CHECK_EQ(proto_queue_put(&q, 'd'), 0);
     CHECK_EQ(proto_queue_get(&q, &e), 1);
     CHECK_EQ(e, 'a');

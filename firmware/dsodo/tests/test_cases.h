@@ -72,7 +72,11 @@
     X(test_sup_navigation_never_re_arms_a_trip)                          \
     X(test_sup_the_re_arm_sends_one_w_and_ignores_the_old_trip_until_then) \
     X(test_sup_minus_30_read_with_e_is_a_trip_a_w_re_armed_unseen)       \
-    X(test_wdt_gate_clears_only_after_a_check_in)
+    X(test_wdt_gate_clears_only_after_a_check_in)                        \
+    X(test_tx_ring_holds_size_minus_one_and_drops_whole_packets)         \
+    X(test_tx_ring_wraps_at_any_size)                                    \
+    X(test_tx_ring_packets_are_proto_encode_bytes)                       \
+    X(test_tx_ring_refuses_a_packet_that_does_not_fit_whole)
 
 #define DSODO_DECLARE_TEST(name) void name(void);
 DSODO_TEST_CASES(DSODO_DECLARE_TEST)

@@ -11,7 +11,7 @@ void test_odo_init_starts_at_origin_with_default_s_min(void)
 {
     odo_t o;
     odo_init(&o, 200.0f, 0.005f, 0.006f);
-    CHECK(o.x_mm == 0.0f && o.y_mm == 0.0f && o.theta_rad == 0.0f && o.dist_mm == 0.0f);
+    CHECK(o.x_mm == 0.0f && o.y_mm == 0.0f && o.theta_rad == 0.0f);
     CHECK(o.axle_mm == 200.0f && o.ksp_r == 0.005f && o.ksp_l == 0.006f);
     CHECK(o.s_min_mm == ODO_S_MIN_MM);
 }
@@ -22,7 +22,7 @@ void test_odo_zero_counts_are_still_and_change_nothing(void)
     odo_init(&o, 200.0f, 0.5f, 0.5f);
     odo_set_pose(&o, 10.0f, 20.0f, 1.0f);
     CHECK_EQ(odo_update(&o, 0, 0), ODO_STILL);
-    CHECK(o.x_mm == 10.0f && o.y_mm == 20.0f && o.theta_rad == 1.0f && o.dist_mm == 0.0f);
+    CHECK(o.x_mm == 10.0f && o.y_mm == 20.0f && o.theta_rad == 1.0f);
 }
 
 void test_odo_straight_moves_exactly_along_theta(void)
@@ -35,12 +35,10 @@ void test_odo_straight_moves_exactly_along_theta(void)
     CHECK_NEAR(o.x_mm, 100.0 + 50.0 * cos((double)th), 1e-4);
     CHECK_NEAR(o.y_mm, -50.0 + 50.0 * sin((double)th), 1e-4);
     CHECK(o.theta_rad == th);
-    CHECK_NEAR(o.dist_mm, 50.0, 1e-6);
-    /* backwards: the distance still adds up */
+    /* backwards */
     CHECK_EQ(odo_update(&o, -100, -100), ODO_STRAIGHT);
     CHECK_NEAR(o.x_mm, 100.0, 1e-4);
     CHECK_NEAR(o.y_mm, -50.0, 1e-4);
-    CHECK_NEAR(o.dist_mm, 100.0, 1e-6);
 }
 
 void test_pivot_changes_heading_only(void)
@@ -51,7 +49,6 @@ void test_pivot_changes_heading_only(void)
     CHECK_EQ(odo_update(&o, 100, -100), ODO_PIVOT);
     CHECK(o.x_mm == 30.0f && o.y_mm == 40.0f);
     CHECK_NEAR(o.theta_rad, 0.25 + (50.0 - -50.0) / 200.0, 1e-6);
-    CHECK(o.dist_mm == 0.0f);
     /* the other way: clockwise */
     CHECK_EQ(odo_update(&o, -100, 100), ODO_PIVOT);
     CHECK_NEAR(o.theta_rad, 0.25, 1e-6);
@@ -80,7 +77,6 @@ void test_odo_arc_circle_of_known_radius_closes_after_two_pi(void)
     CHECK_NEAR(o.x_mm, 0.0, 1e-4 * r);
     CHECK_NEAR(o.y_mm, 0.0, 1e-4 * r);
     CHECK_NEAR(o.theta_rad, 0.0, 1e-4);
-    CHECK_NEAR(o.dist_mm, 2.0 * PI_D * r, 1e-5 * r);
     /* and clockwise, with the wheels swapped */
     odo_init(&o, (float)b, 0.1f, 0.1f);
     for (i = 0; i < 250; i++) {

@@ -31,18 +31,18 @@ void test_seq_init_ends_everywhere_and_store_checks_its_input(void)
     seq_init(&q);
     CHECK_EQ(q.state, SEQ_IDLE);
     for (i = 0; i < SEQ_STEPS; i++) {
-        CHECK_EQ(q.step[i].prim, SEQ_END);
+        CHECK_EQ(q.prim[i], SEQ_END);
     }
     CHECK_EQ(seq_store(&q, 0, SEQ_GOTO_XY, 1000, -200), 0);
-    CHECK_EQ(q.step[0].prim, 'P');
-    CHECK_EQ(q.step[0].p1, 1000);
-    CHECK_EQ(q.step[0].p2, -200);
-    CHECK_EQ(seq_store(&q, 31, SEQ_WAIT, 5, 0), 0);
-    CHECK_EQ(seq_store(&q, 32, SEQ_WAIT, 5, 0), -1);
+    CHECK_EQ(q.prim[0], 'P');
+    CHECK_EQ(q.p1[0], 1000);
+    CHECK_EQ(q.p2[0], -200);
+    CHECK_EQ(seq_store(&q, SEQ_STEPS - 1, SEQ_WAIT, 5, 0), 0);
+    CHECK_EQ(seq_store(&q, SEQ_STEPS, SEQ_WAIT, 5, 0), -1);
     CHECK_EQ(seq_store(&q, 255, SEQ_HALT, 0, 0), -1);
     CHECK_EQ(seq_store(&q, 1, 'X', 0, 0), -1);
     CHECK_EQ(seq_store(&q, 1, 0, 0, 0), -1);
-    CHECK_EQ(q.step[1].prim, SEQ_END);
+    CHECK_EQ(q.prim[1], SEQ_END);
 }
 
 void test_seq_end_stops_and_is_done(void)
@@ -56,7 +56,7 @@ void test_seq_end_stops_and_is_done(void)
     CHECK_EQ(q.state, SEQ_DONE);
     CHECK_EQ(s.nav.mode, NAV_STOP);
     CHECK_EQ(s.nav.vel_r, 0);
-    /* running past the last of 32 steps ends as well */
+    /* running past the last of the SEQ_STEPS steps ends as well */
     seq_init(&q);
     {
         uint8_t i;
@@ -69,15 +69,15 @@ void test_seq_end_stops_and_is_done(void)
     CHECK_EQ(s.nav.mode, NAV_STOP);
     /* and the last step waiting, then the end of the array */
     seq_init(&q);
-    seq_store(&q, 31, SEQ_WAIT, 100, 0);
+    seq_store(&q, SEQ_STEPS - 1, SEQ_WAIT, 100, 0);
     {
         uint8_t i;
-        for (i = 0; i < 31; i++) {
+        for (i = 0; i < SEQ_STEPS - 1; i++) {
             seq_store(&q, i, SEQ_HALT, 0, 0);
         }
     }
     seq_start(&q, &s.nav, &s.odo, s.now_ms);
-    CHECK_EQ(q.pc, 31);
+    CHECK_EQ(q.pc, SEQ_STEPS - 1);
     CHECK(sim_run_until_done(&s, 200));
     CHECK_EQ(q.state, SEQ_DONE);
 }
