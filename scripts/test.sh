@@ -1,9 +1,9 @@
 #!/usr/bin/env bash
 # The whole test suite: bootstrap, generated files up to date, lint, C unit tests (host build
-# with -Werror), the chips' sources compiled with a 16-bit int, the C unit tests under
-# ASan+UBSan, Python tests (pytest; "no tests collected" fails too), the integration tests
-# under interrupt-arrival fuzzing over three seeds, the firmware-on-vmcu tests once more
-# against the sanitizer build, and the wheel installed outside the repository.
+# with -Werror), the chips' sources compiled with a 16-bit int and their resource budgets, the
+# C unit tests under ASan+UBSan, Python tests (pytest; "no tests collected" fails too), the
+# integration tests under interrupt-arrival fuzzing over three seeds, the firmware-on-vmcu tests
+# once more against the sanitizer build, and the wheel installed outside the repository.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 scripts/system-deps.sh
@@ -24,6 +24,9 @@ make -s -C firmware test -j"$(nproc)"
 
 echo "== the chips' sources with a 16-bit int (avr-gcc, -Werror)"
 make -s -C firmware check16 -j"$(nproc)"
+
+echo "== RAM, stack and flash of dsPID and dsODO against their chips (fails on excess)"
+make -s -C firmware budget
 
 echo "== C unit tests (ASan+UBSan)"
 make -s -C firmware SAN=1 all -j"$(nproc)"
