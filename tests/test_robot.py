@@ -307,6 +307,58 @@ def test_an_unfinished_telemetry_packet_times_out(robot):
     assert robot.status() == -102
 
 
+# ------------------------------------------------------------------ full buffers (docs/dsodo.md
+#                                                                     "Memory budget")
+
+
+def test_a_request_behind_a_long_reply_waits_for_room_and_is_answered(robot):
+    # two map rows back to back: the second `$` (6 bytes, within the queue's 7) waits in the
+    # receive queue until the ring has room for its reply again; nothing is dropped
+    since = robot.now_ns
+    robot.send_raw(supervisor.ReadMapRow(row=0).encode(id="1")
+                   + supervisor.ReadMapRow(row=1).encode(id="1"))
+    robot.run_ms(40)
+    got = robot.packets(since_ns=since)
+    assert [(chr(p.cmd), p.data[0]) for p in got] == [("$", 0), ("$", 1)]
+    assert robot.status() == 0
+
+
+def test_bytes_the_waiting_port_cannot_queue_are_lost_and_reported(robot):
+    # while the `$` reply fills the ring, the next request (7 bytes) fills the 8-entry queue
+    # and the 2 bytes after it find no room: lost, reported as -111 (queue overflow on UART2)
+    # after the request queued before them, which runs
+    robot.send_raw(supervisor.ReadMapRow(row=0).encode(id="1")
+                   + supervisor.RunFree(speed=100).encode(id="1") + b"@1")
+    robot.run_ms(30)
+    assert robot.odo.read_var("vel_des") == 100
+    assert robot.odo.pins.get("led2") == "1"
+    assert robot.status() == -111
+
+
+def test_an_echo_longer_than_a_port_keeps_is_a_buffer_overflow(robot):
+    assert robot.ask("echo", payload=bytes(range(12))).payload == bytes(range(12))
+    robot.send("echo", payload=bytes(range(13)))
+    robot.run_ms(10)
+    assert robot.packets("z", robot.now_ns - 10_000_000) == []
+    assert robot.status() == -108
+    robot.i2c_transfer(supervisor.Echo(payload=bytes(13)).encode(id="1"))
+    robot.run_ms(5)
+    assert robot.status() == -208
+
+
+def test_an_i2c_reply_that_finds_the_last_one_unread_is_dropped_whole(robot):
+    # the main board writes two requests without reading: the ring holds the first reply, the
+    # second does not fit and is dropped; the reads get the first one whole, then idle bytes
+    robot.i2c_transfer(supervisor.ReadVersion().encode(id="1"))
+    robot.i2c_transfer(supervisor.ReadStatus().encode(id="1"))
+    robot.run_ms(5)
+    head, _ = robot.i2c_transfer(nread=4)
+    rest, _ = robot.i2c_transfer(nread=head[3])
+    assert head[:3] == b"@1R" and rest[:-1] == b"dsODO 1.0.0 dsPIC30F3013"
+    data, _ = robot.i2c_transfer(nread=4)
+    assert data == b"\x00" * 4
+
+
 # ------------------------------------------------------------------ determinism
 
 
