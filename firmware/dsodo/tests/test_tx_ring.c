@@ -62,12 +62,13 @@ void test_tx_ring_packets_are_proto_encode_bytes(void)
     uint8_t buf[40];
     uint8_t out[40];
     uint8_t want[PROTO_MAX_PACKET];
+    uint8_t filler[30] = {0};
     static const uint8_t data[4] = {0x01, 0x2c, 0xff, 0x40};
     uint8_t n;
     tx_ring_t r;
 
     tx_ring_init(&r, buf, sizeof buf);
-    CHECK_EQ(tx_ring_put(&r, data, 30), 1); /* move the head so the packet wraps */
+    CHECK_EQ(tx_ring_put(&r, filler, sizeof filler), 1); /* the packet below wraps */
     CHECK_EQ(drain(&r, out, sizeof out), 30);
     CHECK_EQ(tx_ring_put_packet(&r, '1', 'z', data, sizeof data), 1);
     CHECK_EQ(tx_ring_put_packet(&r, '1', 'e', NULL, 0), 1);
