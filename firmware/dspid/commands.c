@@ -9,6 +9,12 @@
 proto_port_t mc_port;
 proto_status_t mc_status;
 
+/* The port's layer-2 queue and its receiver's data, the catalogue's sizes for the mc
+ * (rx_queue_size: 22 ms of line time at 57600 baud; rx_data_size: the longest request). */
+static volatile uint16_t rx_entries[PROTO_MC_RX_QUEUE_SIZE];
+static uint8_t rx_data[PROTO_MC_RX_DATA_SIZE];
+typedef char rx_queue_size_ok[PROTO_QUEUE_SIZE_OK(PROTO_MC_RX_QUEUE_SIZE) ? 1 : -1];
+
 #define DECLARE_HANDLER(name, letter, req_len, reply_len) \
     static void on_##name(const proto_rx_t *pkt);
 MC_COMMANDS(DECLARE_HANDLER)
@@ -23,16 +29,21 @@ static const proto_command_t commands_check_only[MC_COMMAND_COUNT] = {
 /* The version reply must fit one packet. */
 typedef char version_fits_a_packet[(sizeof(DSPID_VERSION) - 1u <= PROTO_MAX_DATA) ? 1 : -1];
 
+/* The port validates only until the controller is enabled, then runs the commands. */
+static const proto_port_config_t port_check_only = {commands_check_only, MC_COMMAND_COUNT, 0,
+                                                     &mc_status};
+static const proto_port_config_t port_run = {commands_run, MC_COMMAND_COUNT, 0, &mc_status};
+
 void commands_init(void)
 {
     mc_status.code = ST_OK;
-    proto_port_init(&mc_port, PROTO_STARTUP_ID, commands_check_only, MC_COMMAND_COUNT, 0,
-                    &mc_status);
+    proto_port_init(&mc_port, PROTO_STARTUP_ID, &port_check_only, rx_entries,
+                    PROTO_MC_RX_QUEUE_SIZE, rx_data, sizeof rx_data);
 }
 
 void commands_enable(void)
 {
-    mc_port.table = commands_run;
+    mc_port.cfg = &port_run;
 }
 
 /* A reply carries this controller's ID and the request's Cmd. */
