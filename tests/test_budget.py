@@ -212,3 +212,42 @@ def test_the_real_firmwares_fit_their_chips():
     # the link floor of dsODO's XC16 build is its stack reserve (dsodo/rules.mk)
     ram = figures["dsODO"]["ram"]
     assert ram["link_stack"] >= figures["dsODO"]["stack"]["worst"] + ram["margin"]
+
+
+def test_flash_counts_a_16_bit_pair_of_avr_instructions_as_one_dspic_word(tmp_path):
+    """The flash estimate: the AVR does a 16-bit add in two instructions (add, adc) and a
+    32-bit one in four, where the dsPIC needs one and two; unpaired 8-bit work stays one word
+    each. The upper bound, one word per AVR instruction, is reported beside it."""
+    import budget_figures as figures
+    from budget_elf import Insn
+
+    def insns(*lines: str) -> list[Insn]:
+        out = []
+        for k, line in enumerate(lines):
+            mnemonic, _, ops = line.partition(" ")
+            out.append(Insn(2 * k, mnemonic, None, ops))
+        return out
+
+    assert figures.dspic_words(insns("add r24, r22", "adc r25, r23")) == 1
+    assert figures.dspic_words(insns("add r22, r18", "adc r23, r19", "adc r24, r20",
+                                     "adc r25, r21")) == 2
+    assert figures.dspic_words(insns("std Y+1, r24", "std Y+2, r25", "ret")) == 2
+    assert figures.dspic_words(insns("lsr r25", "ror r24")) == 1  # high byte first
+    # not a pair: a lone 8-bit operation, or the same mnemonic on registers apart
+    assert figures.dspic_words(insns("add r24, r22", "sub r25, r23")) == 2
+    assert figures.dspic_words(insns("ldi r24, 0x01", "ldi r22, 0x02")) == 2
+    assert figures.dspic_words(insns("inc r24", "inc r25")) == 2
+
+    # on a compiled object: a 32-bit sum pairs, so the estimate is below the AVR count
+    (tmp_path / "sum.c").write_text(
+        "#include <stdint.h>\n"
+        "volatile int32_t a, b, c;\n"
+        "void add32(void) { c = a + b; }\n", encoding="utf-8")
+    subprocess.run(["avr-gcc", "-mmcu=atmega2560", "-Os", "-c", "sum.c", "-o", "sum.o"],
+                   cwd=tmp_path, check=True, capture_output=True, timeout=120)
+    from budget_elf import disassemble
+    code = disassemble("avr-objdump", tmp_path / "sum.o")[".text"]
+    # 8 byte loads, 4 adds, 4 byte stores and the return: the bytes pair into 8 words, the
+    # return stays one
+    assert [i.mnemonic for i in code].count("lds") == 8
+    assert figures.dspic_words(code) == (len(code) - 1) // 2 + 1

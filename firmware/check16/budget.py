@@ -181,12 +181,14 @@ def report(r: Result, build_dir: Path) -> str:
                + (f"{free} B to spare" if free >= 0 else f"OVER by {-free} B"))
     pct = 100.0 * fl.words / c.flash_words
     out.append(f"  flash       {fl.words} words = {fl.words * model.FLASH_BYTES_PER_WORD} B of "
-               f"{c.flash_words} words ({pct:.1f} %): code {fl.code}, constants "
-               f"{fl.const_words}, .data init {fl.data_init_words}, vectors {fl.vectors}"
+               f"{c.flash_words} words ({pct:.1f} %): code {fl.code} (of {fl.code_avr} AVR "
+               f"instructions, a 16-bit pair one word), constants {fl.const_words}, .data init "
+               f"{fl.data_init_words}, vectors {fl.vectors}"
                + ("" if fl.words <= c.flash_words else "  OVER"))
-    if fl.words <= c.flash_words and fl.words > model.FLASH_WARN_FRACTION * c.flash_words:
-        out.append(f"              over {model.FLASH_WARN_FRACTION:.0%} of the chip by this "
-                   "over-count: confirm with a real build (make xc16 / xc16-dsodo, --report-mem)")
+    if fl.words <= c.flash_words and fl.words_upper > model.FLASH_WARN_FRACTION * c.flash_words:
+        out.append(f"              {fl.words_upper} words ({100.0 * fl.words_upper / c.flash_words:.1f} %) "
+                   "at one word per AVR instruction, the upper bound: confirm with a real build "
+                   "(make xc16 / xc16-dsodo, --report-mem)")
     if fl.library:
         out.append(f"              not counted: {len(fl.library_routines)} libm/libgcc routines "
                    f"the code calls, {fl.library} AVR instructions (XC16 links its own)")
@@ -231,6 +233,7 @@ def as_json(results: list[Result], build_dir: Path) -> dict[str, object]:
                                        "priority_from": r.priorities[n].source}
                                    for n, p in sorted(r.stack.isrs.items())}},
                 "flash": {"words": r.flash.words, "code": r.flash.code,
+                          "words_upper": r.flash.words_upper, "code_avr": r.flash.code_avr,
                           "const_words": r.flash.const_words,
                           "data_init_words": r.flash.data_init_words,
                           "vectors": r.flash.vectors,

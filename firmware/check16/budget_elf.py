@@ -79,6 +79,7 @@ class Insn:
     offset: int
     mnemonic: str
     target: int | None
+    operands: str = ""
 
 
 @dataclass
@@ -141,7 +142,8 @@ def disassemble(objdump: str, path: Path) -> dict[str, list[Insn]]:
                     target = int(m.group(3).strip(), 0)
                 except ValueError:
                     pass
-            current.append(Insn(int(m.group(1), 16), mnemonic, target))
+            current.append(Insn(int(m.group(1), 16), mnemonic, target,
+                                (m.group(3) or "").strip()))
     return out
 
 
@@ -304,6 +306,10 @@ class ObjectFile:
     def instructions(self) -> int:
         """Instructions in the object's executable sections (inside functions or not)."""
         return sum(len(insns) for insns in self.code.values())
+
+    def all_insns(self) -> list[Insn]:
+        """Every executable section's instructions, section after section."""
+        return [i for insns in self.code.values() for i in insns]
 
     def _section_name(self, ndx: str) -> str | None:
         return self._by_index[int(ndx)].name if ndx.isdigit() else None

@@ -3,11 +3,13 @@
 
 from __future__ import annotations
 
+import re
+
 from dataclasses import dataclass
 from pathlib import Path
 
 import budget_model as model
-from budget_elf import ObjectFile, Routine, Variable
+from budget_elf import Insn, ObjectFile, Routine, Variable
 from budget_layout import DspicLayout
 
 
@@ -63,6 +65,55 @@ def static_ram(objects: list[ObjectFile], layouts: dict[Path, DspicLayout] | Non
                tuple(t for t in per_object if t[1]), tuple(unlaid))
 
 
+# What an 8-bit AVR does in two instructions, one per byte, the 16-bit dsPIC does in one: an
+# instruction and the one after it on the register (or the memory byte) next to it count as one
+# word. The partner of each mnemonic: carries (add/adc, sub/sbc, cp/cpc, shifts through the
+# carry), the same operation on both bytes (ldi, mov, and, or, eor, com, loads, stores, pushes).
+_PAIRS: dict[str, frozenset[str]] = {
+    "add": frozenset({"adc"}), "adc": frozenset({"adc"}),
+    "sub": frozenset({"sbc"}), "sbc": frozenset({"sbc"}),
+    "subi": frozenset({"sbci"}), "sbci": frozenset({"sbci"}),
+    "cp": frozenset({"cpc"}), "cpi": frozenset({"cpc"}), "cpc": frozenset({"cpc"}),
+    "lsl": frozenset({"rol"}), "lsr": frozenset({"ror"}), "asr": frozenset({"ror"}),
+    "rol": frozenset({"rol"}), "ror": frozenset({"ror"}),
+    "ldi": frozenset({"ldi"}), "mov": frozenset({"mov"}), "com": frozenset({"com"}),
+    "and": frozenset({"and"}), "andi": frozenset({"andi"}), "or": frozenset({"or"}),
+    "ori": frozenset({"ori"}), "eor": frozenset({"eor"}),
+    "ld": frozenset({"ld", "ldd"}), "ldd": frozenset({"ld", "ldd"}), "lds": frozenset({"lds"}),
+    "st": frozenset({"st", "std"}), "std": frozenset({"st", "std"}), "sts": frozenset({"sts"}),
+    "push": frozenset({"push"}), "pop": frozenset({"pop"}),
+}
+# Stores name the register last ("std Y+1, r25"), everything else first.
+_REG_LAST = frozenset({"st", "std", "sts"})
+_REG = re.compile(r"^r(\d+)$")
+
+
+def _byte_register(insn: Insn) -> int | None:
+    ops = [o.strip() for o in insn.operands.split(",")] if insn.operands else []
+    if not ops:
+        return None
+    m = _REG.match(ops[-1] if insn.mnemonic in _REG_LAST else ops[0])
+    return int(m.group(1)) if m else None
+
+
+def dspic_words(insns: list[Insn]) -> int:
+    """dsPIC instruction words for this AVR code: each instruction one, a 16-bit pair
+    (an instruction and its partner on the neighbouring register, either order) one together.
+    Still an estimate from another compiler's code; the upper bound is len(insns)."""
+    words = 0
+    i = 0
+    while i < len(insns):
+        a = insns[i]
+        words += 1
+        if i + 1 < len(insns) and insns[i + 1].mnemonic in _PAIRS.get(a.mnemonic, ()):
+            ra, rb = _byte_register(a), _byte_register(insns[i + 1])
+            if ra is not None and rb is not None and abs(ra - rb) == 1:
+                i += 2
+                continue
+        i += 1
+    return words
+
+
 def _even(n: int) -> int:
     return n if n < 2 else (n + 1) // 2 * 2
 
@@ -71,7 +122,8 @@ def _even(n: int) -> int:
 class Flash:
     """Program memory in instruction words."""
 
-    code: int  # AVR instructions of the firmware's objects, one dsPIC word each
+    code: int  # dsPIC words of the firmware's code: AVR instructions, a 16-bit pair once
+    code_avr: int  # AVR instructions of the firmware's objects (the upper bound: one word each)
     const_words: int  # .rodata and switch tables, 2 bytes per word through the PSV window
     data_init_words: int  # the initial values of .data, the same way
     vectors: int
@@ -83,6 +135,11 @@ class Flash:
         """The estimate the chip's flash is checked against."""
         return self.code + self.const_words + self.data_init_words + self.vectors
 
+    @property
+    def words_upper(self) -> int:
+        """The same with one dsPIC word per AVR instruction: what no XC16 build exceeds."""
+        return self.code_avr + self.const_words + self.data_init_words + self.vectors
+
 
 def flash(objects: list[ObjectFile], library: list[Routine]) -> Flash:
     """The firmware's instructions, constants and initial data in dsPIC words."""
@@ -90,7 +147,8 @@ def flash(objects: list[ObjectFile], library: list[Routine]) -> Flash:
     data = sum(o.section_sizes(".data") for o in objects)
     per_word = model.CONST_BYTES_PER_WORD
     return Flash(
-        code=sum(o.instructions() for o in objects),
+        code=sum(dspic_words(o.all_insns()) for o in objects),
+        code_avr=sum(o.instructions() for o in objects),
         const_words=-(-const // per_word),
         data_init_words=-(-data // per_word),
         vectors=model.VECTOR_WORDS,

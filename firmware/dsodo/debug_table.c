@@ -44,10 +44,10 @@ const debug_var_t debug_vars[] = {
     {"mc2_state", &motors[MC_LEFT].sup.state, DBG_U8},
     {"mc1_sup", &motors[MC_RIGHT].sup.flags, DBG_U8},
     {"mc2_sup", &motors[MC_LEFT].sup.flags, DBG_U8},
-    {"mc1_stops", &motors[MC_RIGHT].sup.stops, DBG_U16},
-    {"mc2_stops", &motors[MC_LEFT].sup.stops, DBG_U16},
-    {"mc1_trips", &motors[MC_RIGHT].sup.trips, DBG_U16},
-    {"mc2_trips", &motors[MC_LEFT].sup.trips, DBG_U16},
+    {"mc1_stops", &motors[MC_RIGHT].sup.stops, DBG_U8},
+    {"mc2_stops", &motors[MC_LEFT].sup.stops, DBG_U8},
+    {"mc1_trips", &motors[MC_RIGHT].sup.trips, DBG_U8},
+    {"mc2_trips", &motors[MC_LEFT].sup.trips, DBG_U8},
     {"wdt_longest", &timebase_wdt.longest, DBG_U8},
 };
 

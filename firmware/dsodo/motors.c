@@ -12,21 +12,27 @@ static uint8_t line;              /* the controller being brought up */
 static uint8_t tries;
 static uint16_t step_at;          /* when the current bring-up step started (ms) */
 static uint8_t awaiting;          /* `G` replies outstanding in this cycle */
-static uint8_t cycle_done;
 static uint16_t last_poll;
-static uint8_t stop_wanted;       /* a trip asks the main loop to stop the navigation */
 
 /* What the bus is to send next (motors_next_request makes the requests from these: the bus
  * keeps no queue of them, docs/dsodo.md "Memory budget"). */
 enum { BRING_NONE = 0, BRING_ID, BRING_VERIFY };
 static uint8_t bring_req;         /* the bring-up step's request, not yet handed out */
-static uint8_t poll_due;          /* the broadcast `G` of this cycle, not yet handed out */
-static uint8_t halt_due;          /* MC_LINE() bits: an `H` the supervision asked for */
-static uint8_t status_due;        /* MC_LINE() bits: an `e` the supervision asked for */
-static uint8_t setpoint_due;      /* MC_LINE() bits: a setpoint to send (`S`, or `W` to re-arm) */
-static uint8_t fwd_due;           /* FWD_K / FWD_L: a K or L to forward to both controllers */
-#define FWD_K 0x01u
-#define FWD_L 0x02u
+/* Each a bit of one byte (RAM is short: docs/dsodo.md "Memory budget"; all of it belongs to
+ * the main loop). Per controller, from its MC_LINE() bit: */
+static uint8_t due;
+#define DUE_HALT(i) ((uint8_t)(MC_LINE(i) << 0))     /* an `H` the supervision asked for */
+#define DUE_STATUS(i) ((uint8_t)(MC_LINE(i) << 2))   /* an `e` the supervision asked for */
+#define DUE_SETPOINT(i) ((uint8_t)(MC_LINE(i) << 4)) /* a setpoint (`S`, or `W` to re-arm) */
+#define DUE_FWD_K 0x40u                  /* a K to forward to both controllers */
+#define DUE_FWD_L 0x80u                  /* an L to forward to both controllers */
+static uint8_t events;
+#define EV_POLL 0x01u                    /* the broadcast `G` of this cycle, not yet handed out */
+#define EV_CYCLE 0x02u                   /* both `G` replies of a cycle are in */
+#define EV_STOP 0x04u                    /* a trip asks the main loop to stop the navigation */
+
+#define SET(v, bits) ((v) = (uint8_t)((v) | (bits)))
+#define CLEAR(v, bits) ((v) = (uint8_t)((v) & (uint8_t)~(bits)))
 static uint8_t fwd_k[MC_SET_GAINS_REQ_LEN];
 static uint8_t fwd_l[MC_SET_KVEL_REQ_LEN];
 
@@ -45,7 +51,6 @@ void motors_init(void)
         motors[i].setpoint = 0;
         motors[i].sent = 0;
         motors[i].sent_valid = 0;
-        motors[i].timeouts = 0;
         sup_init(&motors[i].sup);
     }
     motors_state = MOTORS_BOOT;
@@ -54,15 +59,10 @@ void motors_init(void)
     tries = 0;
     step_at = 0;
     awaiting = 0;
-    cycle_done = 0;
     last_poll = 0;
-    stop_wanted = 0;
     bring_req = BRING_NONE;
-    poll_due = 0;
-    halt_due = 0;
-    status_due = 0;
-    setpoint_due = 0;
-    fwd_due = 0;
+    due = 0;
+    events = 0;
 }
 
 static void select_line(uint16_t now_ms)
@@ -113,13 +113,13 @@ static void supervise(uint8_t which, uint8_t act, int16_t report)
     }
     if (act & SUP_DO_HALT) {
         /* `H` stops it without re-arming it, in case a `W` from elsewhere restarted it */
-        halt_due |= MC_LINE(which);
+        SET(due, DUE_HALT(which));
     }
     if (act & SUP_DO_READ_STATUS) {
-        status_due |= MC_LINE(which);
+        SET(due, DUE_STATUS(which));
     }
     if (act & SUP_DO_STOP_ROBOT) {
-        stop_wanted = 1;
+        SET(events, EV_STOP);
     }
 }
 
@@ -149,7 +149,7 @@ void motors_on_reply(uint8_t which, const proto_rx_t *pkt)
         act = sup_on_state(&m->sup, pkt->data[8], &report);
         supervise(which, act, report);
         if (awaiting != 0 && --awaiting == 0) {
-            cycle_done = 1;
+            SET(events, EV_CYCLE);
         }
     } else if (pkt->cmd == MC_READ_STATUS_CMD && pkt->n == MC_READ_STATUS_REPLY_LEN) {
         code = proto_get_i16(pkt->data);
@@ -165,7 +165,6 @@ void motors_on_timeout(uint8_t which, uint8_t cmd)
     if (which >= MC_COUNT) {
         return;
     }
-    motors[which].timeouts++;
     if (cmd == MC_READ_VERSION_CMD && motors_state == MOTORS_VERIFY) {
         if (++tries >= MOTORS_RETRIES) {
             motors_state = MOTORS_FAILED;
@@ -175,7 +174,7 @@ void motors_on_timeout(uint8_t which, uint8_t cmd)
     } else if (cmd == MC_READ_ALL_STATE_CMD && awaiting != 0) {
         /* the counts stay in the controller's accumulator: the next poll collects them */
         if (--awaiting == 0) {
-            cycle_done = 1;
+            SET(events, EV_CYCLE);
         }
     }
 }
@@ -211,7 +210,7 @@ static void mark_setpoints(void)
             continue;
         }
         if (!m->sent_valid || m->sent != wanted(m) || sup_must_send(&m->sup)) {
-            setpoint_due |= MC_LINE(i);
+            SET(due, DUE_SETPOINT(i));
         }
     }
 }
@@ -222,10 +221,10 @@ static uint8_t setpoint_request(mc_request_t *r)
     for (i = 0; i < MC_COUNT; i++) {
         motor_t *m = &motors[i];
         int16_t want;
-        if (!(setpoint_due & MC_LINE(i))) {
+        if (!(due & DUE_SETPOINT(i))) {
             continue;
         }
-        setpoint_due = (uint8_t)(setpoint_due & ~MC_LINE(i));
+        CLEAR(due, DUE_SETPOINT(i));
         if (!sup_may_send(&m->sup)) {
             continue;            /* tripped or without heartbeat since it was marked */
         }
@@ -250,16 +249,16 @@ static uint8_t supervision_request(mc_request_t *r)
     for (i = 0; i < MC_COUNT; i++) {
         motor_t *m = &motors[i];
         r->id = m->id;
-        if (halt_due & MC_LINE(i)) {
-            halt_due = (uint8_t)(halt_due & ~MC_LINE(i));
+        if (due & DUE_HALT(i)) {
+            CLEAR(due, DUE_HALT(i));
             r->answer = MC_NO_REPLY;
             r->cmd = MC_HALT_CMD;
             m->sent = 0;
             m->sent_valid = 1;
             return 1;
         }
-        if (status_due & MC_LINE(i)) {
-            status_due = (uint8_t)(status_due & ~MC_LINE(i));
+        if (due & DUE_STATUS(i)) {
+            CLEAR(due, DUE_STATUS(i));
             r->answer = MC_LINE(i);
             r->cmd = MC_READ_STATUS_CMD;
             return 1;
@@ -276,13 +275,13 @@ static uint8_t forward_request(mc_request_t *r)
 
     r->answer = MC_NO_REPLY;
     r->id = PROTO_BROADCAST_ID;
-    if (fwd_due & FWD_K) {
-        fwd_due = (uint8_t)(fwd_due & ~FWD_K);
+    if (due & DUE_FWD_K) {
+        CLEAR(due, DUE_FWD_K);
         r->cmd = MC_SET_GAINS_CMD;
         r->n = MC_SET_GAINS_REQ_LEN;
         data = fwd_k;
-    } else if (fwd_due & FWD_L) {
-        fwd_due = (uint8_t)(fwd_due & ~FWD_L);
+    } else if (due & DUE_FWD_L) {
+        CLEAR(due, DUE_FWD_L);
         r->cmd = MC_SET_KVEL_CMD;
         r->n = MC_SET_KVEL_REQ_LEN;
         data = fwd_l;
@@ -318,9 +317,9 @@ uint8_t motors_next_request(mc_request_t *r)
     if (supervision_request(r)) {
         return 1;
     }
-    if (poll_due) {
+    if (events & EV_POLL) {
         /* one broadcast `G`, answered by each controller in turn: counts of one instant */
-        poll_due = 0;
+        CLEAR(events, EV_POLL);
         awaiting = MC_COUNT;
         r->answer = MC_BOTH;
         r->id = PROTO_BROADCAST_ID;
@@ -343,23 +342,23 @@ void motors_tick(uint16_t now_ms)
     }
     if ((uint16_t)(now_ms - last_poll) >= MOTORS_POLL_MS) {
         last_poll = now_ms;
-        if (awaiting != 0 || poll_due) {
+        if (awaiting != 0 || (events & EV_POLL)) {
             motors_poll_overruns++;   /* the bus is behind: skip this poll */
             return;
         }
         for (i = 0; i < MC_COUNT; i++) {
             motors[i].fresh = 0;
         }
-        poll_due = 1;                 /* the bus sends it as soon as it is free */
+        SET(events, EV_POLL);        /* the bus sends it as soon as it is free */
     }
 }
 
 uint8_t motors_cycle_ready(void)
 {
-    if (!cycle_done) {
+    if (!(events & EV_CYCLE)) {
         return 0;
     }
-    cycle_done = 0;
+    CLEAR(events, EV_CYCLE);
     return 1;
 }
 
@@ -374,10 +373,10 @@ void motors_set_speeds(int16_t right, int16_t left)
 
 uint8_t motors_take_stop(void)
 {
-    if (!stop_wanted) {
+    if (!(events & EV_STOP)) {
         return 0;
     }
-    stop_wanted = 0;
+    CLEAR(events, EV_STOP);
     return 1;
 }
 
@@ -396,10 +395,10 @@ uint8_t motors_broadcast(uint8_t cmd, const uint8_t *data, uint8_t n)
 
     if (cmd == MC_SET_GAINS_CMD && n == MC_SET_GAINS_REQ_LEN) {
         slot = fwd_k;
-        fwd_due |= FWD_K;
+        SET(due, DUE_FWD_K);
     } else if (cmd == MC_SET_KVEL_CMD && n == MC_SET_KVEL_REQ_LEN) {
         slot = fwd_l;
-        fwd_due |= FWD_L;
+        SET(due, DUE_FWD_L);
     } else {
         return 0;
     }

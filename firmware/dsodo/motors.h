@@ -34,7 +34,6 @@ typedef struct {
     int16_t current;        /* mA */
     int16_t setpoint;       /* mm/s the navigation wants */
     int16_t sent;           /* mm/s last sent (`S`, or `W` to re-arm) */
-    uint16_t timeouts;
     sup_t sup;              /* what its poll replies said of its safety stops */
     uint8_t id;             /* the ID assigned ('1', '2') */
     uint8_t ok;             /* verified with `R` */

@@ -11,7 +11,9 @@ void sup_init(sup_t *s)
 static uint8_t trip(sup_t *s, int16_t *report)
 {
     s->flags = (uint8_t)((s->flags & (uint8_t)~(SUP_HOLD | SUP_RESEND)) | SUP_TRIPPED);
-    s->trips++;
+    if (s->trips != 0xFFu) {
+        s->trips++;
+    }
     *report = ST_CURRENT_OVERLOAD;
     return (uint8_t)(SUP_DO_HALT | SUP_DO_STOP_ROBOT);
 }
@@ -36,7 +38,9 @@ uint8_t sup_on_state(sup_t *s, uint8_t state, int16_t *report)
     }
     if (state & (PROTO_MC_STATE_STOPPED | PROTO_MC_STATE_HB_LOST)) {
         if (!(s->flags & SUP_RESEND)) {
-            s->stops++;          /* one event, however many polls it lasts */
+            if (s->stops != 0xFFu) {
+                s->stops++;      /* one event, however many polls it lasts */
+            }
             *report = ST_HEARTBEAT_LOST;
         }
         s->flags |= SUP_RESEND;

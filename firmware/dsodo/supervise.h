@@ -41,8 +41,8 @@
 typedef struct {
     uint8_t flags;
     uint8_t state;      /* the state bits of its last poll reply */
-    uint16_t stops;     /* safety stops it reported (heartbeat losses) */
-    uint16_t trips;     /* overload trips it reported */
+    uint8_t stops;      /* safety stops it reported (heartbeat losses), saturating at 255 */
+    uint8_t trips;      /* overload trips it reported, saturating at 255 */
 } sup_t;
 
 void sup_init(sup_t *s);
