@@ -23,6 +23,7 @@ from hil.engine.bench import Bench
 from hil.robot.driver import MOTORS_RUN, RobotDriver
 from protocol import BYTE_NS, Decoder, PacketEvent
 from protocol.nodes import mc as cmds
+from protocol.nodes import supervisor as sup_cmds
 
 MS = 1_000_000
 POLL_MS = 10
@@ -211,7 +212,7 @@ def test_a_hung_main_loop_ends_in_a_watchdog_reset_and_the_robot_stops():
 
 def test_busy_main_loop_work_stays_far_from_the_watchdog_period():
     """The heaviest legitimate main-loop passes: a pivot, mode B, telemetry streaming, all 50
-    map rows and 32 sequencer steps sent back to back; the watchdog is cleared at least every few
+    map rows and every sequencer step sent back to back; the watchdog is cleared at least every few
     ticks and never expires."""
     with RobotDriver.start("robot") as robot:
         robot.wait_ready()
@@ -221,7 +222,8 @@ def test_busy_main_loop_work_stays_far_from_the_watchdog_period():
         robot.send("goto_xy", x=600, y=300)
         for row in range(50):
             robot.send("read_map_row", row=row)
-        for i in range(32):
+        steps = sup_cmds.SetStep.COMMAND.request[0].max + 1  # the index range: every step
+        for i in range(steps):
             robot.send("set_step", index=i, primitive="W", p1=1000, p2=0)
         robot.run_ms(2000)
         longest = robot.odo.read_var("wdt_longest")

@@ -317,6 +317,11 @@ uint8_t motors_next_request(mc_request_t *r)
     if (supervision_request(r)) {
         return 1;
     }
+    /* before the poll: a setpoint due is a wheel that must change now, or a controller the
+     * supervision found stopped (a poll cycle later costs the robot 6 ms of standing still) */
+    if (motors_state == MOTORS_RUN && setpoint_request(r)) {
+        return 1;
+    }
     if (events & EV_POLL) {
         /* one broadcast `G`, answered by each controller in turn: counts of one instant */
         CLEAR(events, EV_POLL);
@@ -324,9 +329,6 @@ uint8_t motors_next_request(mc_request_t *r)
         r->answer = MC_BOTH;
         r->id = PROTO_BROADCAST_ID;
         r->cmd = MC_READ_ALL_STATE_CMD;
-        return 1;
-    }
-    if (motors_state == MOTORS_RUN && setpoint_request(r)) {
         return 1;
     }
     return forward_request(r);
