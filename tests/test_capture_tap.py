@@ -576,3 +576,53 @@ def test_seconds_stops_the_tap_by_itself(tmp_path, tap_proc):
     assert "tap: 0 bytes request" in tap.stderr()
     with open(out, "rb") as f:
         assert make_reader(f).get_summary() is not None
+
+
+# ---------------------------------------------------------------------------- one user per port
+
+
+def test_a_second_tap_on_a_port_in_use_is_refused_naming_the_first(tmp_path, tap_proc):
+    """Two taps on one device would split the board's replies between them: the second one
+    is refused (exit 2) and told which process has the port; the first goes on relaying."""
+    master, slave = os.openpty()
+    try:
+        device = os.ttyname(slave)
+        first = tap_proc("--port", device, "-o", tmp_path / "first.mcap")
+        pty_path = first.announced()["pty"]
+        second = tap_proc("--port", device, "-o", tmp_path / "second.mcap")
+        assert second.wait() == 2
+        err = second.stderr()
+        assert f"{device} is in use by pid {first.proc.pid}" in err, err
+        assert "hil.cli tap" in err and "Traceback" not in err
+        assert not (tmp_path / "second.mcap").exists()
+        # the first tap still relays: a byte from the board reaches its client
+        with serial.Serial(pty_path, BAUD, timeout=WAIT_S) as client:
+            os.write(master, b"\x42")
+            assert client.read(1) == b"\x42"
+        assert first.end() == 0
+    finally:
+        os.close(master)
+        os.close(slave)
+
+
+def test_a_capture_on_a_port_a_tap_holds_is_refused(tmp_path, tap_proc):
+    master, slave = os.openpty()
+    try:
+        device = os.ttyname(slave)
+        tap = tap_proc("--port", device, "-o", tmp_path / "tap.mcap")
+        tap.announced()
+        r = hil("capture", "--port", device, "-o", tmp_path / "cap.mcap", "--duration", "1")
+        assert r.returncode == 2, r.stderr
+        assert f"{device} is in use by pid {tap.proc.pid}" in r.stderr
+        assert not (tmp_path / "cap.mcap").exists()
+        assert tap.end() == 0
+    finally:
+        os.close(master)
+        os.close(slave)
+
+
+def test_a_port_given_twice_to_a_tap_is_refused(tmp_path):
+    r = hil("tap", "--port", "loop://", "--port", "socket://127.0.0.1:9", "-o",
+            tmp_path / "x.mcap")
+    assert r.returncode == 2
+    assert "--port: given twice (loop:// and socket://127.0.0.1:9)" in r.stderr

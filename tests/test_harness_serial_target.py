@@ -161,3 +161,28 @@ def test_a_port_that_never_opens_fails_with_the_reason():
     t = SerialBoardTarget(f"socket://127.0.0.1:{port}", reconnect_s=0.2, retry_s=0.05)
     with pytest.raises(TargetError, match="cannot open the port"):
         t.open()
+
+
+def test_a_device_another_target_holds_is_refused_at_once_naming_the_holder():
+    """Two targets on one device would split the board's replies: the second is refused at
+    once (no retrying until the reconnect deadline), with the process that holds the port."""
+    import os
+    import time
+
+    from hil.targets.base import TargetError
+
+    master, slave = os.openpty()
+    try:
+        device = os.ttyname(slave)
+        with SerialBoardTarget(device, reconnect_s=30):
+            second = SerialBoardTarget(device, reconnect_s=30)
+            t0 = time.monotonic()
+            with pytest.raises(TargetError, match=f"{device} is in use by pid {os.getpid()}"):
+                second.open()
+            assert time.monotonic() - t0 < 10
+        # once the first one closed it, the port opens again
+        with SerialBoardTarget(device, reconnect_s=1):
+            pass
+    finally:
+        os.close(master)
+        os.close(slave)

@@ -27,6 +27,17 @@ EXIT_USAGE = 2
 EXIT_PORT_GONE = 3  # `hil tap`: the port failed during the run (docs/user-guide.md, "Exit codes")
 
 
+class _Once(argparse.Action):
+    """An option that may be given once: a second value is refused, not silently kept."""
+
+    def __call__(self, parser, namespace, values, option_string=None):
+        old = getattr(namespace, self.dest, None)
+        if old is not None and old != self.default:
+            parser.error(f"argument {option_string}: given twice ({old} and {values}); "
+                         "a tap relays one port (run one tap per port)")
+        setattr(namespace, self.dest, values)
+
+
 def _fail(msg: str) -> int:
     print(f"hil: {msg}", file=sys.stderr)
     return EXIT_USAGE
@@ -535,7 +546,7 @@ def add_parser(subparsers) -> None:
         "SIGTERM or --seconds (exit 0), or when the port goes away (exit 3). A client may "
         "close and reopen the pty. docs/capture.md, 'Sniffing a live conversation'.",
     )
-    tap.add_argument("--port", required=True, metavar="URL",
+    tap.add_argument("--port", required=True, metavar="URL", action=_Once,
                      help="the real port: /dev/ttyUSB0, socket://127.0.0.1:PORT, loop://")
     tap.add_argument("--baud", type=positive_int, default=BAUD,
                      help=f"the real port's line rate (default {BAUD}; the pty has none)")

@@ -24,6 +24,7 @@ from pathlib import Path
 import serial
 
 from hil.capture.recorder import Recorder
+from hil.targets.port_lock import open_exclusive
 from protocol.directions import REPLY
 
 
@@ -38,7 +39,8 @@ class PortSpec:
 
 
 def open_port(url: str, baud: int) -> serial.SerialBase:
-    """Open a pyserial URL for capture: non-blocking reads, and no input lost at open."""
+    """Open a pyserial URL for capture: non-blocking reads, and no input lost at open. A device
+    path is opened exclusively: port_lock.PortBusy (an OSError) if another process has it."""
     # timeout=0: read() returns at once with whatever the OS has buffered.
     port = serial.serial_for_url(url, baudrate=baud, timeout=0, do_not_open=True)
     if url.startswith("socket://"):
@@ -51,7 +53,7 @@ def open_port(url: str, baud: int) -> serial.SerialBase:
         finally:
             del port.reset_input_buffer
     else:
-        port.open()
+        open_exclusive(port)  # a device: one reader at a time (port_lock.py)
     return port
 
 

@@ -29,6 +29,7 @@ from hil.targets.base import (
     TargetNote,
     TxChunk,
 )
+from hil.targets.port_lock import PortBusy, open_exclusive
 from protocol import BAUD
 
 DEFAULT_BAUD = BAUD
@@ -173,9 +174,14 @@ class SerialBoardTarget(Target):
         last = ""
         while True:
             try:
-                return serial.serial_for_url(
-                    self.url, baudrate=self.baud, timeout=self.read_timeout_s
+                port = serial.serial_for_url(
+                    self.url, baudrate=self.baud, timeout=self.read_timeout_s,
+                    do_not_open=True,
                 )
+                open_exclusive(port)  # a device: one user at a time (port_lock.py)
+                return port
+            except PortBusy as e:
+                raise TargetError(f"{self.description}: {e}") from None
             except (OSError, serial.SerialException, ValueError) as e:
                 last = str(e)
             if time.monotonic() >= deadline:
