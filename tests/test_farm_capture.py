@@ -79,3 +79,26 @@ def test_watch_to_a_file_names_what_is_wrong(farm, tmp_path, capsys):
     assert cli_main(["farm", "watch", "nobody", "-o", str(tmp_path / "x.mcap"),
                      "--connect", farm.ep]) == 1
     assert "'nobody' did not answer" in capsys.readouterr().err
+
+
+def test_a_watch_killed_into_an_existing_file_leaves_that_file_whole(farm, tmp_path):
+    """-o onto a finished recording: the new one is written beside it and replaces it only when
+    it ends well, so a SIGKILL keeps the old file byte for byte (a NAME.*.partial stays)."""
+    out = tmp_path / "run.mcap"
+    old = b"an earlier recording the user keeps\n" * 100
+    out.write_bytes(old)
+    rec = Proc(hil("farm", "watch", "cap-1", "-o", str(out), "--connect", farm.ep))
+    assert rec.first["recording"] == str(out)
+    time.sleep(0.5)
+    rec.p.kill()
+    rec.p.wait(20)
+    assert out.read_bytes() == old
+    assert [p.name.endswith(".partial") for p in tmp_path.iterdir() if p != out] == [True]
+
+    # a watch that ends well replaces it, with its mode
+    out.chmod(0o640)
+    rec = Proc(hil("farm", "watch", "cap-1", "-o", str(out), "--connect", farm.ep,
+                   "--seconds", "0.5"))
+    assert rec.p.wait(20) == 0, "".join(rec.stderr)
+    assert METADATA in reading.metadata(out)
+    assert out.stat().st_mode & 0o777 == 0o640

@@ -17,7 +17,10 @@ one).
 from __future__ import annotations
 
 import base64
+import os
+import shutil
 import subprocess
+import tempfile
 from collections.abc import Iterable
 from pathlib import Path
 from typing import Any
@@ -57,6 +60,32 @@ def git_revision(cwd: Path | str | None = None) -> str:
     except (OSError, subprocess.TimeoutExpired):
         return ""
     return out.stdout.strip() if out.returncode == 0 else ""
+
+
+def writing_path(path: str | Path) -> str:
+    """Where a recording of `path` is written: `path` itself when it does not exist yet (so a
+    killed recorder leaves a file there for `hil capture repair`), else a new temporary file
+    (`NAME.XXXX.partial`) in the same folder, which commit_writing() puts in its place when the
+    recording ends well: a recording that fails or is killed keeps the old file whole."""
+    p = Path(path)
+    if not p.exists():
+        return str(path)
+    fd, tmp = tempfile.mkstemp(prefix=f"{p.name}.", suffix=".partial", dir=p.parent or ".")
+    os.close(fd)
+    return tmp
+
+
+def commit_writing(write_to: str, path: str | Path) -> None:
+    """A recording made at writing_path(path) replaces `path` (with the old file's mode)."""
+    if write_to != str(path):
+        shutil.copymode(path, write_to)  # mkstemp made it private
+        os.replace(write_to, path)
+
+
+def discard_writing(write_to: str, path: str | Path) -> None:
+    """A recording that could not begin: its temporary file goes (the old file stays)."""
+    if write_to != str(path):
+        Path(write_to).unlink(missing_ok=True)
 
 
 class _Stream:

@@ -11,19 +11,15 @@ Recorder (which is single-threaded) with pump().
 
 from __future__ import annotations
 
-import os
 import select
-import shutil
-import tempfile
 import threading
 import time
 from collections import deque
 from dataclasses import dataclass
-from pathlib import Path
 
 import serial
 
-from hil.capture.recorder import Recorder
+from hil.capture.recorder import Recorder, commit_writing, writing_path
 from hil.targets.port_lock import open_exclusive
 from protocol.directions import REPLY
 
@@ -280,7 +276,7 @@ def record(
     close() (closes its ports when recording could not begin).
     """
     try:
-        write_to = _writing_path(path)
+        write_to = writing_path(path)
         rec = Recorder(write_to, metadata=metadata, clock="wall")
     except BaseException:
         source.close()
@@ -310,22 +306,8 @@ def record(
             source.stop()
         finally:
             rec.close()
-    if write_to != path:
-        shutil.copymode(path, write_to)  # mkstemp made it private; keep the old file's mode
-        os.replace(write_to, path)  # the capture ended well: it replaces the old file now
+    commit_writing(write_to, path)  # the capture ended well: it replaces the old file now
     seconds = time.monotonic() - t0
     if view is not None:
         view.update(rec.stream_stats(), seconds, path, final=True, chunks=rec.chunks_written)
     return Recorded(path, seconds, rec.message_count, rec.chunks_written)
-
-
-def _writing_path(path: str) -> str:
-    """Where the capture is written: `path` itself when it does not exist yet (so a killed
-    capture leaves a file there for `hil capture repair`), else a new temporary file in the
-    same folder that replaces `path` when the capture ends (a failed capture keeps the old)."""
-    p = Path(path)
-    if not p.exists():
-        return path
-    fd, tmp = tempfile.mkstemp(prefix=f"{p.name}.", suffix=".partial", dir=p.parent or ".")
-    os.close(fd)
-    return tmp

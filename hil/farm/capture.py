@@ -24,7 +24,7 @@ from typing import Any
 
 import zenoh
 
-from hil.capture.recorder import Recorder
+from hil.capture.recorder import Recorder, commit_writing, discard_writing, writing_path
 from hil.farm import keys
 from hil.farm.client import Watch, query
 from hil.targets.base import VIRTUAL_TIME
@@ -50,7 +50,9 @@ class FarmCapture:
         self.info = info
         self.virtual = VIRTUAL_TIME in info.get("capabilities", ())
         self.path = Path(path)
-        self.recorder = Recorder(self.path, clock="virtual" if self.virtual else "wall",
+        # an existing file is replaced only by a finished recording (recorder.writing_path)
+        self._write_to = writing_path(self.path)
+        self.recorder = Recorder(self._write_to, clock="virtual" if self.virtual else "wall",
                                  metadata={"target": f"zenoh://{rig}",
                                            "description": str(info.get("description", ""))})
         self.recorder.declare_bus(BUS, node="mc")
@@ -58,7 +60,12 @@ class FarmCapture:
         self.bad_items = 0  # items of a shape this version does not know (skipped, counted)
         self._mu = threading.Lock()
         self._closed = False
-        self.watch = Watch(session, rig, streams, on_message=self._on_message)
+        try:
+            self.watch = Watch(session, rig, streams, on_message=self._on_message)
+        except BaseException:
+            self.recorder.close()
+            discard_writing(self._write_to, self.path)
+            raise
 
     def _on_message(self, stream: str, seq: int, t_ns: int, items: list[Any]) -> None:
         with self._mu:
@@ -112,4 +119,5 @@ class FarmCapture:
                     meta[f"{s}.{k}"] = v
             self.recorder.metadata(METADATA, meta)
             self.recorder.close()
+            commit_writing(self._write_to, self.path)
         return counts
