@@ -11,19 +11,16 @@ Recorder (which is single-threaded) with pump().
 
 from __future__ import annotations
 
-import os
 import select
-import shutil
-import tempfile
 import threading
 import time
 from collections import deque
 from dataclasses import dataclass
-from pathlib import Path
 
 import serial
 
-from hil.capture.recorder import Recorder
+from hil.capture.recorder import Recorder, commit_writing, writing_path
+from hil.targets.port_lock import open_exclusive
 from protocol.directions import REPLY
 
 
@@ -38,7 +35,8 @@ class PortSpec:
 
 
 def open_port(url: str, baud: int) -> serial.SerialBase:
-    """Open a pyserial URL for capture: non-blocking reads, and no input lost at open."""
+    """Open a pyserial URL for capture: non-blocking reads, and no input lost at open. A device
+    path is opened exclusively: port_lock.PortBusy (an OSError) if another process has it."""
     # timeout=0: read() returns at once with whatever the OS has buffered.
     port = serial.serial_for_url(url, baudrate=baud, timeout=0, do_not_open=True)
     if url.startswith("socket://"):
@@ -51,7 +49,7 @@ def open_port(url: str, baud: int) -> serial.SerialBase:
         finally:
             del port.reset_input_buffer
     else:
-        port.open()
+        open_exclusive(port)  # a device: one reader at a time (port_lock.py)
     return port
 
 
@@ -278,7 +276,7 @@ def record(
     close() (closes its ports when recording could not begin).
     """
     try:
-        write_to = _writing_path(path)
+        write_to = writing_path(path)
         rec = Recorder(write_to, metadata=metadata, clock="wall")
     except BaseException:
         source.close()
@@ -308,22 +306,8 @@ def record(
             source.stop()
         finally:
             rec.close()
-    if write_to != path:
-        shutil.copymode(path, write_to)  # mkstemp made it private; keep the old file's mode
-        os.replace(write_to, path)  # the capture ended well: it replaces the old file now
+    commit_writing(write_to, path)  # the capture ended well: it replaces the old file now
     seconds = time.monotonic() - t0
     if view is not None:
         view.update(rec.stream_stats(), seconds, path, final=True, chunks=rec.chunks_written)
     return Recorded(path, seconds, rec.message_count, rec.chunks_written)
-
-
-def _writing_path(path: str) -> str:
-    """Where the capture is written: `path` itself when it does not exist yet (so a killed
-    capture leaves a file there for `hil capture repair`), else a new temporary file in the
-    same folder that replaces `path` when the capture ends (a failed capture keeps the old)."""
-    p = Path(path)
-    if not p.exists():
-        return path
-    fd, tmp = tempfile.mkstemp(prefix=f"{p.name}.", suffix=".partial", dir=p.parent or ".")
-    os.close(fd)
-    return tmp
