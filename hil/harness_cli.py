@@ -4,12 +4,14 @@ from __future__ import annotations
 
 import argparse
 import functools
+import shutil
 import signal
 import sys
 import threading
+from dataclasses import replace
 from pathlib import Path
 
-from hil import interrupts
+from hil import interrupts, staging
 from hil.cli_types import non_negative_int, out_folder_problem
 from hil.demo import DEFAULT_OUT, ROBOT_SIDE_MM, run, write_report
 from hil.engine.bench import BenchError
@@ -97,11 +99,12 @@ def _run(args: argparse.Namespace) -> int:
     if problem is not None:
         print(f"hil {getattr(args, 'command', 'run')}: {problem}", file=sys.stderr)
         return 2
+    staged = staging.stage(args.out)  # an earlier run's folder stays whole until this one ends
     try:
         record = run(
             args.scenario,
             target_spec=args.target,
-            out=args.out,
+            out=staged,
             plot=not args.no_plot,
             capture=not args.no_capture,
             progress=not args.no_progress,
@@ -112,14 +115,34 @@ def _run(args: argparse.Namespace) -> int:
     except (ScenarioError, BenchError, FixtureError) as e:
         # FixtureError: any fixture file the run reads (a limits topic other than the
         # scenario's own) that does not pass its schema
+        _unstage(staged, args.out)
         print(f"hil run: {e}", file=sys.stderr)
         return 2
     except (TargetError, CapabilityMissing) as e:
+        _kept(staged, args.out)
         print(f"hil run: the target failed: {e}", file=sys.stderr)
         return 3
-    table = write_report(record, args.out, args.json)
+    except BaseException:
+        _kept(staged, args.out)  # Ctrl-C, SIGTERM: the interrupted run's files are kept
+        raise
+    record = replace(record, artifacts={k: staging.moved(v, staged, args.out)
+                                        for k, v in record.artifacts.items()})
+    table = write_report(record, staged, args.json)
+    staging.publish(staged, args.out)
     print(record.to_json() if args.json else table)
     return 0 if record.passed else 1
+
+
+def _unstage(staged: Path, out: Path) -> None:
+    """A run refused before it began: its staging folder goes (`out` is as it was)."""
+    if staged != out:
+        shutil.rmtree(staged, ignore_errors=True)
+
+
+def _kept(staged: Path, out: Path) -> None:
+    if staged != out:
+        print(f"hil run: this run's files are in {staged}; {out} holds the earlier run, "
+              "as it was", file=sys.stderr)
 
 
 class _Terminated(KeyboardInterrupt):
