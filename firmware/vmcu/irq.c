@@ -82,6 +82,20 @@ static inline int held(size_t i)
     return 0;
 }
 
+/* With nesting disabled (INTCON1.NSTDIS) SR.IPL is read-only (DS70046 section 6): a store
+ * to it keeps the old priority, so a critical section written as "IPL = 7" does nothing on
+ * such a device, as on the chip. The other SR bits are written. */
+#define SR_IPL 0x00E0u
+#define INTCON1_NSTDIS 0x8000u
+
+static void sr_write(void *ctx, uint16_t addr, uint16_t old, uint16_t val)
+{
+    (void)ctx;
+    if (intcon1_addr != 0 && (vmcu_reg_get(intcon1_addr) & INTCON1_NSTDIS) &&
+        ((old ^ val) & SR_IPL))
+        vmcu_reg_set(addr, (uint16_t)((val & ~SR_IPL) | (old & SR_IPL)));
+}
+
 static void ifs_write(void *ctx, uint16_t addr, uint16_t old, uint16_t val)
 {
     (void)ctx;
@@ -135,8 +149,11 @@ void vmcu_irq_attach(void)
     sr_addr = sr ? sr->addr : 0;
     corcon_addr = corcon ? corcon->addr : 0;
     intcon1_addr = intcon1 ? intcon1->addr : 0;
-    if (sr_addr)
+    if (sr_addr) {
         vmcu_sfr_irq_word(sr_addr);
+        vmcu_reg_hooks_t h = {.write = sr_write};
+        vmcu_reg_hook(sr_addr, &h);
+    }
     if (corcon_addr)
         vmcu_sfr_irq_word(corcon_addr);
     if (intcon1_addr)

@@ -252,6 +252,17 @@ static void disicnt_refresh(void *ctx, uint16_t addr)
     vmcu_reg_set(addr, (uint16_t)(left > 0x3FFFu ? 0x3FFFu : left));
 }
 
+/* INTCON2.DISI (bit 14, read-only): 1 while a DISI instruction holds interrupts off. */
+#define INTCON2_DISI 0x4000u
+
+static void intcon2_refresh(void *ctx, uint16_t addr)
+{
+    (void)ctx;
+    uint16_t v = vmcu_reg_get(addr);
+    v = (uint16_t)(vmcu_disi_until > vmcu_now ? v | INTCON2_DISI : v & ~INTCON2_DISI);
+    vmcu_reg_set(addr, v);
+}
+
 void vmcu_timing_attach(void)
 {
     const vmcu_reg_info_t *r = vmcu_reg_find("DISICNT");
@@ -259,6 +270,11 @@ void vmcu_timing_attach(void)
     if (disicnt_addr != 0) {
         vmcu_reg_hooks_t h = {.refresh = disicnt_refresh, .write = disicnt_write};
         vmcu_reg_hook(disicnt_addr, &h);
+    }
+    const vmcu_reg_info_t *i2 = vmcu_reg_find("INTCON2");
+    if (i2 != NULL) {
+        vmcu_reg_hooks_t h = {.refresh = intcon2_refresh};
+        vmcu_reg_hook(i2->addr, &h);
     }
 }
 

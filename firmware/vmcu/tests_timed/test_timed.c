@@ -147,6 +147,27 @@ static void test_disi_holds_priorities_below_7(void)
     CHECK(i1->t < 10800 + 40);                   /* priority 7 is taken at once */
     CHECK(i0->t >= d->t + 2000);                 /* priority 5 waits for the DISI's end */
     CHECK(i0->t < d->t + 2000 + 60);
+    /* INTCON2.DISI reads 1 while the DISI holds, 0 after it */
+    CHECK(nth(N_DISI_BIT, 0) != NULL && nth(N_DISI_BIT, 0)->value == 1);
+    CHECK(nth(N_DISI_BIT, 1) != NULL && nth(N_DISI_BIT, 1)->value == 0);
+}
+
+static void test_ipl_is_read_only_with_nesting_disabled(void)
+{
+    /* nesting on: SR.IPL = 7 holds INT0 (priority 5) off until IPL goes back to 0 */
+    timed(NULL);
+    vmcu_input_pin(12000, vmcu_board_pin("heartbeat"), 1);
+    fw_ipl_section(0);
+    CHECK_EQ(nth(N_IPL, 0)->value, 7);
+    CHECK(nth(N_INT0_IN, 0) != NULL && nth(N_INT0_IN, 0)->t > nth(N_DONE, 0)->t);
+    /* NSTDIS = 1: the store does nothing (DS70046 section 6), INT0 comes inside the section */
+    nnotes = 0;
+    vmcu_reset();
+    timed(NULL);
+    vmcu_input_pin(12000, vmcu_board_pin("heartbeat"), 1);
+    fw_ipl_section(1);
+    CHECK_EQ(nth(N_IPL, 0)->value, 0);
+    CHECK(nth(N_INT0_IN, 0) != NULL && nth(N_INT0_IN, 0)->t < nth(N_DONE, 0)->t);
 }
 
 static void test_a_read_modify_write_an_isr_shares_is_torn_unless_masked(void)
@@ -388,6 +409,7 @@ int main(void)
     vtest_add("ISRs preempt the main loop only in the timed mode", test_isrs_preempt_the_main_loop_only_in_the_timed_mode);
     vtest_add("interrupt latency and RETFIE follow the cost table", test_interrupt_latency_and_retfie_follow_the_cost_table);
     vtest_add("DISI holds priorities below 7", test_disi_holds_priorities_below_7);
+    vtest_add("IPL is read-only with nesting disabled", test_ipl_is_read_only_with_nesting_disabled);
     vtest_add("a read-modify-write an ISR shares is torn unless masked", test_a_read_modify_write_an_isr_shares_is_torn_unless_masked);
     vtest_add("a 32-bit value an ISR writes is read torn unless masked", test_a_32_bit_value_an_isr_writes_is_read_torn_unless_masked);
     vtest_add("a 32-bit value an ISR reads is seen half-written unless masked", test_a_32_bit_value_an_isr_reads_is_seen_half_written_unless_masked);

@@ -11,7 +11,7 @@
 
 enum {
     N_T1_IN = 1, N_T1_OUT, N_T2_IN, N_T2_OUT, N_T3_IN, N_T3_OUT, N_INT0_IN, N_INT1_IN,
-    N_MAIN, N_DISI, N_DONE, N_START, N_VALUES
+    N_MAIN, N_DISI, N_DONE, N_START, N_VALUES, N_DISI_BIT, N_IPL
 };
 
 /* Driver side (test_timed.c). */
@@ -22,6 +22,9 @@ void fw_nesting(int nstdis, unsigned prio_t2, unsigned prio_t3);
 unsigned fw_main_preempted(unsigned iterations);
 void fw_latency(void);
 void fw_disi(uint16_t cycles);
+/* A critical section written as SR.IPL = 7 (with nesting on or off, NSTDIS), INT0 at
+ * priority 5 pending inside it: notes the IPL read back, N_INT0_IN if taken inside, N_DONE. */
+void fw_ipl_section(int nstdis);
 long fw_shared_counter(unsigned iterations, int protect);
 /* A 32-bit value shared with the T1 ISR (the ISR writes it, or reads it); the mixed values
  * the reader saw (torn accesses). */

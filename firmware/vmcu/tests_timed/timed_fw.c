@@ -139,9 +139,30 @@ void fw_disi(uint16_t cycles)
         (void)PORTB;
     __builtin_disi(cycles);
     note(N_DISI, (long)DISICNT);
+    note(N_DISI_BIT, (long)INTCON2bits.DISI);
     while (!done && NOW < HORIZON)
         (void)PORTB;
     note(N_DONE, 0);
+    note(N_DISI_BIT, (long)INTCON2bits.DISI);
+}
+
+void fw_ipl_section(int nstdis)
+{
+    done = 0;
+    INTCON1bits.NSTDIS = nstdis ? 1 : 0;
+    INTCON2bits.INT0EP = 0;
+    IPC0bits.INT0IP = 5;
+    IFS0bits.INT0IF = 0;
+    IEC0bits.INT0IE = 1;
+    SRbits.IPL = 7; /* "no interrupt from here on" */
+    note(N_IPL, (long)SRbits.IPL);
+    while (NOW < 20000u)
+        (void)PORTB; /* the INT0 edge comes meanwhile */
+    note(N_DONE, 0);
+    SRbits.IPL = 0;
+    while (!done && NOW < HORIZON)
+        (void)PORTB;
+    INTCON1bits.NSTDIS = 0;
 }
 
 long fw_shared_counter(unsigned iterations, int protect)
