@@ -170,3 +170,68 @@ def test_lock_refused_while_held_exits_1_with_the_holder(farm, session):
     assert out.returncode == 1
     assert "locked by first" in out.stderr
     assert json.loads(json.dumps(_state(session)))["state"] == "free"
+
+
+# ------------------------------------------------------------------ lock -- CMD as a parent
+
+
+def _lock_cmd(farm, *cmd: str, **kw) -> subprocess.Popen:
+    return subprocess.Popen(hil("farm", "lock", "--connect", farm.ep, "rig-a", "--", *cmd),
+                            cwd=ROOT, env=child_env(), stdout=subprocess.PIPE,
+                            stderr=subprocess.PIPE, text=True, **kw)
+
+
+def _wait_locked(session, timeout_s: float = 30) -> None:
+    deadline = time.monotonic() + timeout_s
+    while _state(session)["state"] != "locked":
+        assert time.monotonic() < deadline, "the lock was never taken"
+        time.sleep(0.05)
+
+
+def _alive(pid: int) -> bool:
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    # a zombie is gone for every purpose here
+    with open(f"/proc/{pid}/stat", encoding="ascii") as f:
+        return f.read().split(") ", 1)[1][0] != "Z"
+
+
+def test_sigterm_to_lock_ends_its_command_first_then_releases(farm, session, tmp_path):
+    pidfile = tmp_path / "pid"
+    script = ("import os, sys, time\n"
+              f"open({str(pidfile)!r}, 'w').write(str(os.getpid()))\n"
+              "time.sleep(120)\n")
+    p = _lock_cmd(farm, sys.executable, "-c", script)
+    _wait_locked(session)
+    deadline = time.monotonic() + 30
+    while not pidfile.exists() or not pidfile.read_text():
+        assert time.monotonic() < deadline
+        time.sleep(0.05)
+    child = int(pidfile.read_text())
+    p.send_signal(signal.SIGTERM)
+    assert p.wait(30) == 128 + signal.SIGTERM, p.stderr.read()
+    assert not _alive(child), "the command outlived its lock"
+    assert _state(session)["state"] == "free"
+
+
+@pytest.mark.parametrize("sig", [signal.SIGKILL, signal.SIGTERM])
+def test_a_command_ended_by_a_signal_gives_128_plus_its_number(farm, session, sig):
+    p = _lock_cmd(farm, sys.executable, "-c",
+                  f"import os, signal; os.kill(os.getpid(), {int(sig)})")
+    assert p.wait(60) == 128 + sig, p.stderr.read()
+    assert _state(session)["state"] == "free"
+
+
+def test_a_command_that_does_not_exist_is_refused_before_locking(farm, session):
+    p = _lock_cmd(farm, "/nonexistent/program")
+    assert p.wait(30) == 2
+    err = p.stderr.read()
+    assert "/nonexistent/program: no such program" in err and "Traceback" not in err
+    assert _state(session)["state"] == "free"
+
+
+def test_the_command_exit_status_is_passed_on(farm, session):
+    p = _lock_cmd(farm, sys.executable, "-c", "raise SystemExit(7)")
+    assert p.wait(60) == 7

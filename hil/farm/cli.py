@@ -18,6 +18,7 @@ from __future__ import annotations
 import argparse
 import json
 import os
+import shutil
 import signal
 import subprocess
 import sys
@@ -266,6 +267,10 @@ def _lock(args: argparse.Namespace) -> int:
         _err(f"lock: {cmd[0]} after the rig's name: give the options of `lock` before it "
              "(hil farm lock --wait 10 bench-1 -- CMD)")
         return 2
+    if cmd and shutil.which(cmd[0]) is None:
+        _err(f"lock: {cmd[0]}: no such program (not a file that can run, nor on PATH); "
+             "nothing was locked")
+        return 2
     try:
         keys.check_rig_name(args.rig)
         session = _client(args)
@@ -278,7 +283,7 @@ def _lock(args: argparse.Namespace) -> int:
         if cmd:
             env = dict(os.environ)
             env[TOKEN_ENV] = ",".join(x for x in (env.get(TOKEN_ENV), token) if x)
-            return subprocess.call(cmd, env=env)
+            return _run_locked(cmd, env, lock, args.rig)
         stop = _Stop()
         print(json.dumps({"locked": args.rig, "owner": lock.owner, TOKEN_ENV: token}),
               flush=True)
@@ -289,6 +294,43 @@ def _lock(args: argparse.Namespace) -> int:
         return stop.status
     finally:
         lock.release()
+
+
+# Signals `lock -- CMD` passes on to CMD; it ends when CMD has ended, then releases the lock.
+# SIGINT is not among them: Ctrl-C reaches CMD from the terminal by itself (as a shell waits
+# for its foreground job, `lock` ignores it meanwhile).
+_FORWARDED = (signal.SIGTERM, signal.SIGHUP, signal.SIGQUIT)
+
+
+def _run_locked(cmd: list[str], env: dict[str, str], lock: Any, rig: str) -> int:
+    """Run CMD while the lock is held; CMD's exit status (128 + N when a signal N ended it). A
+    lock lost meanwhile ends CMD (SIGTERM): the rig may be someone else's by then."""
+    try:
+        child = subprocess.Popen(cmd, env=env)
+    except OSError as e:
+        _err(f"lock: {cmd[0]}: cannot run it: {e.strerror or e}")
+        return 126
+    old = {sig: signal.signal(sig, lambda signum, _f: child.send_signal(signum))
+           for sig in _FORWARDED}
+    old[signal.SIGINT] = signal.signal(signal.SIGINT, signal.SIG_IGN)
+    lost = False
+    try:
+        while True:
+            try:
+                rc = child.wait(0.2)
+                break
+            except subprocess.TimeoutExpired:
+                pass
+            if lock.lost and not lost:
+                lost = True
+                _err(f"lock: the lock of {rig} was lost ({lock.lost}): ending {cmd[0]}")
+                child.terminate()
+    finally:
+        for sig, handler in old.items():
+            signal.signal(sig, handler)
+    if lost:
+        return 1
+    return rc if rc >= 0 else 128 - rc
 
 
 def _unlock(args: argparse.Namespace) -> int:
