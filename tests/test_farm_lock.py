@@ -235,3 +235,33 @@ def test_a_command_that_does_not_exist_is_refused_before_locking(farm, session):
 def test_the_command_exit_status_is_passed_on(farm, session):
     p = _lock_cmd(farm, sys.executable, "-c", "raise SystemExit(7)")
     assert p.wait(60) == 7
+
+
+# ------------------------------------------------------------------ serving: names and routers
+
+
+def test_a_second_server_of_a_served_name_is_refused(farm):
+    """Two servers of one name would split its locks between them: the second one refuses to
+    start (exit 2), naming what serves it already; the first goes on serving."""
+    r = subprocess.run(hil("farm", "serve", "--name", "rig-a", "--target", "sim", "--connect",
+                           farm.ep), cwd=ROOT, env=child_env(), capture_output=True, text=True,
+                       timeout=60)
+    assert r.returncode == 2, r.stdout + r.stderr
+    assert "a rig named rig-a is already served on this farm" in r.stderr
+    assert "sim" in r.stderr and r.stdout == ""
+    assert farm.proc.p.poll() is None
+
+
+def test_a_server_whose_router_does_not_answer_says_so_within_a_bound():
+    import socket
+
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        port = s.getsockname()[1]  # nothing listens there once closed
+    t0 = time.monotonic()
+    r = subprocess.run(hil("farm", "serve", "--name", "lonely", "--target", "sim", "--connect",
+                           f"tcp/127.0.0.1:{port}"), cwd=ROOT, env=child_env(),
+                       capture_output=True, text=True, timeout=120)
+    assert r.returncode == 2 and f"tcp/127.0.0.1:{port}" in r.stderr, r.stderr
+    assert "Traceback" not in r.stderr
+    print(f"refused after {time.monotonic() - t0:.1f} s")

@@ -201,6 +201,12 @@ def _serve(args: argparse.Namespace) -> int:
                                security=_security(args))
     except ValueError as e:
         return _failed("serve", e)
+    holder = _served_elsewhere(session, args.name)
+    if holder is not None:
+        session.close()
+        _err(f"serve: a rig named {args.name} is already served on this farm ({holder}): a "
+             "name is one rig; give another --name, or stop that server first")
+        return 2
     stop = _Stop()
     server = FarmServer(session)
     try:
@@ -213,6 +219,21 @@ def _serve(args: argparse.Namespace) -> int:
         server.close()
         session.close()
     return stop.status
+
+
+def _served_elsewhere(session: Any, name: str, timeout_s: float = 1.0) -> str | None:
+    """What serves `name` already on this farm (its description and pid), or None."""
+    from hil.farm import wire
+
+    replies = [r for r in session.liveliness().get(keys.alive(name), timeout=timeout_s) if r.ok]
+    if not replies:
+        return None
+    for r in session.get(keys.info(name), timeout=timeout_s):
+        if r.ok is not None:
+            d = wire.decode(r.ok.payload.to_bytes(), "info")
+            if isinstance(d, dict):
+                return str(d.get("description") or "a server")
+    return "a server that did not describe itself"
 
 
 def _router(args: argparse.Namespace) -> int:

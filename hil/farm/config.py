@@ -135,6 +135,10 @@ def dictionary_users(path: Path) -> list[str]:
     return users
 
 
+# How long a peer tries its connect endpoints when its session opens.
+CONNECT_TIMEOUT_MS = 10000
+
+
 def make_config(mode: str = "peer", *, listen: Sequence[str] = (), connect: Sequence[str] = (),
                 security: Security | None = None) -> zenoh.Config:
     """A zenoh configuration with explicit endpoints, scouting off and a short lease.
@@ -169,6 +173,9 @@ def make_config(mode: str = "peer", *, listen: Sequence[str] = (), connect: Sequ
     ins("transport/link/tx/keep_alive", str(KEEP_ALIVE))
     if mode != "router":  # a peer talks to the endpoints it is given, not to others it hears of
         ins("connect/exit_on_failure", "true")
+        # and gives up on them within a bound (zenoh's peer default retries for ever, so a
+        # server started against an absent router would wait silently)
+        ins("connect/timeout_ms", str(CONNECT_TIMEOUT_MS))
     if sec.user is not None or sec.password is not None:
         if not (sec.user and sec.password):
             raise FarmConfigError("zenoh authentication needs both a user and a password "
