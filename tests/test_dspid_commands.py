@@ -149,3 +149,24 @@ def test_e_returns_the_latched_status_then_clears_it(mc):
     mc.run_ms(2)
     assert mc.status() == -5
     assert mc.status() == 0
+
+
+def test_the_speed_reads_zero_exactly_speed_timeout_ms_heartbeats_after_the_last_edge(mc):
+    """The zero-speed timeout: a heartbeat window without an encoder edge keeps the last speed,
+    the 16th in a row (SPEED_TIMEOUT_MS, firmware/dspid/speed.h; under one TMR2 wrap of
+    17.78 ms) sets it to 0 — not one window sooner, not later."""
+    timeout_windows = 16  # the seed's slowest measurable speed: docs/dspid.md "Speed"
+    spin(mc, 80, 20)
+    mc.run_ms(0.5)  # past the heartbeat of the last window with edges
+    moving = mc.var("speed")
+    assert moving > 0
+    readings = []
+    for _ in range(timeout_windows + 3):
+        mc.run_ms(1)
+        readings.append(mc.var("speed"))
+    # the heartbeats after the last window with an edge (the encoder stopped at a ms
+    # boundary, read half a ms later): the first 15 keep the speed, the 16th reads 0
+    first_zero = readings.index(0)
+    assert readings[:first_zero] == [moving] * first_zero
+    assert set(readings[first_zero:]) == {0}
+    assert first_zero + 1 == timeout_windows, readings

@@ -30,7 +30,7 @@ void i2c_slave_init(void)
     tx_ring_init(&tx, tx_buf, sizeof tx_buf);
     held = 0;
     proto_port_init(&i2c_port, PROTO_SUPERVISOR_ID, &port_config, rx_entries,
-                    I2C_RX_QUEUE_SIZE, rx_data, sizeof rx_data);
+                    sizeof rx_entries / sizeof rx_entries[0], rx_data, sizeof rx_data);
 
     I2CCON = 0;
     I2CADD = PROTO_SUPERVISOR_I2C_ADDRESS;

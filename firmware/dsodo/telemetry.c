@@ -22,7 +22,7 @@ void telemetry_init(void)
     tx_ring_init(&tx, tx_buf, sizeof tx_buf);
     stream_due = 0;
     proto_port_init(&telemetry_port, PROTO_SUPERVISOR_ID, &port_config, rx_entries,
-                    PROTO_SUPERVISOR_RX_QUEUE_SIZE, rx_data, sizeof rx_data);
+                    sizeof rx_entries / sizeof rx_entries[0], rx_data, sizeof rx_data);
 
     U2MODE = 0;
     U2STA = 0;

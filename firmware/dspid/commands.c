@@ -38,7 +38,7 @@ void commands_init(void)
 {
     mc_status.code = ST_OK;
     proto_port_init(&mc_port, PROTO_STARTUP_ID, &port_check_only, rx_entries,
-                    PROTO_MC_RX_QUEUE_SIZE, rx_data, sizeof rx_data);
+                    sizeof rx_entries / sizeof rx_entries[0], rx_data, sizeof rx_data);
 }
 
 void commands_enable(void)

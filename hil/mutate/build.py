@@ -39,6 +39,7 @@ class Snapshot:
     nodes: tuple[str, ...]  # the node objects built (the others are links)
     reference: Path  # the build folder the engine and the other nodes come from
     san: bool
+    unit_tests: tuple[str, ...] = ()  # the C unit-test programs built with them
 
     @property
     def firmware(self) -> Path:
@@ -61,13 +62,16 @@ class BuildResult:
 
 
 def _make(firmware: Path, build: Path, nodes: Sequence[str], san: bool, jobs: int,
-          timeout_s: float, question: bool = False) -> subprocess.CompletedProcess[str]:
-    """make the nodes (question: only ask whether they are up to date, status 0 if so)."""
+          timeout_s: float, question: bool = False,
+          unit_tests: Sequence[str] = ()) -> subprocess.CompletedProcess[str]:
+    """make the nodes and unit tests (question: only ask whether they are up to date, status
+    0 if so)."""
     cmd = ["make", "-s", "-C", str(firmware), f"BUILD={build}", f"ROOT={firmware.parent}",
            f"-j{jobs}", *(["-q"] if question else []),
-           *(str(build / "nodes" / f"{n}.so") for n in nodes)]
+           *(str(build / "nodes" / f"{n}.so") for n in nodes),
+           *(str(build / t) for t in unit_tests)]
     if san:
-        cmd.insert(3, "SAN=1")
+        cmd.insert(2, "SAN=1")  # before -C DIR
     return subprocess.run(cmd, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
                           timeout=timeout_s, check=False)
 
@@ -98,23 +102,27 @@ def _link_reference(build: Path, reference: Path, built: Sequence[str]) -> None:
 
 def create_snapshot(where: Path, nodes: Sequence[str], source: Path, reference: Path,
                     san: bool = False, jobs: int = 1,
-                    timeout_s: float = BUILD_TIMEOUT_S) -> Snapshot:
-    """Copy `source` (a firmware/ folder) to where/firmware and build the nodes there."""
+                    timeout_s: float = BUILD_TIMEOUT_S,
+                    unit_tests: Sequence[str] = ()) -> Snapshot:
+    """Copy `source` (a firmware/ folder) to where/firmware and build the nodes (and the unit
+    tests) there."""
     where.mkdir(parents=True, exist_ok=True)
     shutil.copytree(source, where / "firmware", symlinks=True,
                     ignore=shutil.ignore_patterns("__pycache__"))
-    snap = Snapshot(where, tuple(nodes), reference, san)
+    snap = Snapshot(where, tuple(nodes), reference, san, tuple(unit_tests))
     try:
-        proc = _make(snap.firmware, snap.build, nodes, san, jobs, timeout_s)
+        proc = _make(snap.firmware, snap.build, nodes, san, jobs, timeout_s,
+                     unit_tests=unit_tests)
     except subprocess.TimeoutExpired:
         raise BuildError(f"the unmutated firmware took over {timeout_s:.0f} s to build in "
                          f"{snap.firmware}") from None
     if proc.returncode == 0 and _make(snap.firmware, snap.build, nodes, san, jobs, timeout_s,
-                                      question=True).returncode != 0:
+                                      question=True, unit_tests=unit_tests).returncode != 0:
         # A file made on the way may be remade by the next make (the configuration words'
         # source, deleted as an intermediate the first time): make once more, so that a
         # mutant's make does only what its edit asks for.
-        proc = _make(snap.firmware, snap.build, nodes, san, jobs, timeout_s)
+        proc = _make(snap.firmware, snap.build, nodes, san, jobs, timeout_s,
+                     unit_tests=unit_tests)
     if proc.returncode != 0:
         raise BuildError(f"the unmutated firmware does not build in {snap.firmware} "
                          f"(make exited {proc.returncode}); fix the build first "
@@ -144,9 +152,11 @@ def build_mutant(mutant: Mutant, where: Path, snapshot: Snapshot,
         path = where / "firmware" / f
         path.write_text(new, encoding="utf-8")  # now: newer than the snapshot's objects
     nodes = [build / "nodes" / f"{n}.so" for n in snapshot.nodes]
+    nodes += [build / t for t in snapshot.unit_tests]
     before = [p.stat().st_mtime_ns for p in nodes]
     try:
-        proc = _make(where / "firmware", build, snapshot.nodes, snapshot.san, 1, timeout_s)
+        proc = _make(where / "firmware", build, snapshot.nodes, snapshot.san, 1, timeout_s,
+                     unit_tests=snapshot.unit_tests)
     except subprocess.TimeoutExpired:
         return BuildResult(False, build, time.monotonic() - t0,
                            f"make took over {timeout_s:.0f} s", False)

@@ -228,8 +228,9 @@ def _main(args: argparse.Namespace) -> int:
     try:
         t_build = time.monotonic()
         try:
-            snapshot = build.create_snapshot(work / "pristine", nodes, fw_root, reference,
-                                             san=reference.name == "asan", jobs=args.jobs)
+            snapshot = build.create_snapshot(
+                work / "pristine", nodes, fw_root, reference, san=reference.name == "asan",
+                jobs=args.jobs, unit_tests=sites.FIRMWARES[args.firmware].unit_tests)
         except build.BuildError as e:
             return _err(str(e), 3)
         build_s = time.monotonic() - t_build

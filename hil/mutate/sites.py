@@ -33,12 +33,17 @@ class Firmware:
     name: str
     folder: str  # under firmware/
     nodes: tuple[str, ...]  # build/host/nodes/NAME.so made from its sources
+    # build/host/NAME: the C unit tests of its pure modules, built with each mutant too (the
+    # selection runs them with tests/test_firmware_units.py)
+    unit_tests: tuple[str, ...] = ()
 
 
 FIRMWARES = {
-    "dspid": Firmware("dspid", "dspid", ("dspid",)),
-    "dsodo": Firmware("dsodo", "dsodo", ("dsodo",)),
-    "common": Firmware("common", "common", ("dspid", "dsodo")),  # linked into both
+    "dspid": Firmware("dspid", "dspid", ("dspid",), ("test_dspid",)),
+    "dsodo": Firmware("dsodo", "dsodo", ("dsodo",), ("test_dsodo",)),
+    # linked into both
+    "common": Firmware("common", "common", ("dspid", "dsodo"),
+                       ("test_proto", "test_decode", "test_dspid", "test_dsodo")),
 }
 
 

@@ -26,6 +26,7 @@
     X(test_ic_wrap_flag_set_after_the_edge_waits_for_next_period)  \
     X(test_ic_missed_wrap_flag_still_gives_modular_period)         \
     X(test_ic_first_capture_only_sets_prev)                        \
+    X(test_ic_two_captures_in_one_tick_with_a_wrap_pending_give_no_period) \
     X(test_speed_mean_is_kvel_over_mean_period)                    \
     X(test_speed_mean_of_backward_periods_is_negative)             \
     X(test_speed_holds_then_reads_zero_after_timeout)              \
@@ -39,6 +40,8 @@
     X(test_overload_trips_after_limit_time_not_before)             \
     X(test_overload_count_restarts_when_current_drops)             \
     X(test_overload_at_exactly_the_limit_never_trips)              \
+    X(test_overload_one_ma_over_the_limit_trips)                   \
+    X(test_q15_sat_clamps_one_past_either_limit)                   \
     X(test_overload_rearm_clears_latch)
 
 #define DSPID_DECLARE_TEST(name) void name(void);

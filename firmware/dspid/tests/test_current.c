@@ -80,6 +80,20 @@ void test_overload_at_exactly_the_limit_never_trips(void)
     CHECK_EQ(trips, 0);
 }
 
+void test_overload_one_ma_over_the_limit_trips(void)
+{
+    current_t c;
+    int trips = 0;
+    unsigned sum = 16u * 625u;
+    current_init(&c);
+    while (current_from_adc_sum(&c, (uint16_t)sum) == CURRENT_LIMIT_MA) {
+        sum++;                                             /* the first sum above the limit */
+    }
+    CHECK_EQ(c.ma, CURRENT_LIMIT_MA + 1);                  /* 1 mA over: every mA is a sum */
+    run_ms(&c, CURRENT_LIMIT_MS + 1, &trips);
+    CHECK_EQ(trips, 1);
+}
+
 void test_overload_rearm_clears_latch(void)
 {
     current_t c;

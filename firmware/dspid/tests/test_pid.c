@@ -236,3 +236,13 @@ void test_gain_k10000_matches_float_model_for_every_value(void)
         CHECK_EQ(pid_gain_from_k10000((int16_t)k), (long long)x);
     }
 }
+
+void test_q15_sat_clamps_one_past_either_limit(void)
+{
+    CHECK_EQ(q15_sat(32767), 32767);
+    CHECK_EQ(q15_sat(32768), 32767);
+    CHECK_EQ(q15_sat(-32768), -32768);
+    CHECK_EQ(q15_sat(-32769), -32768);   /* not wrapped to +32767 */
+    CHECK_EQ(q15_sat(INT32_MIN), -32768);
+    CHECK_EQ(q15_sat(INT32_MAX), 32767);
+}

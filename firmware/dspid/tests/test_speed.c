@@ -86,6 +86,12 @@ void test_ic_first_capture_only_sets_prev(void)
     w = speed_window_take(&c);
     CHECK_EQ(w.n, 0);
     CHECK_EQ(w.edges, 1);
+    /* the rule's boundary, half the timer's range: a capture below 0x8000 came after the
+     * wrap, one at 0x8000 or above before it */
+    speed_capture_init(&c);
+    CHECK_EQ(speed_capture(&c, 0x7FFF, 1, 1), 1);
+    speed_capture_init(&c);
+    CHECK_EQ(speed_capture(&c, 0x8000, 1, 1), 0);
 }
 
 void test_speed_mean_is_kvel_over_mean_period(void)
@@ -163,4 +169,22 @@ void test_speed_kvel_default_is_the_rino_wheel(void)
     /* 4 counts * 0.005061455 mm * 29491200 / 8 Hz = 74634.19 */
     CHECK_EQ(SPEED_KVEL_DEFAULT, 74634);
     CHECK_EQ(SPEED_TMR2_HZ, 3686400);
+}
+
+void test_ic_two_captures_in_one_tick_with_a_wrap_pending_give_no_period(void)
+{
+    speed_capture_t c;
+    speed_window_t w;
+    speed_capture_init(&c);
+    speed_capture(&c, 0xFF00, 0, 1);
+    /* latched just before TMR2 wrapped, the wrap flag already up: the wrap is the next
+     * period's, so it stays pending */
+    CHECK_EQ(speed_capture(&c, 0xFFF0, 1, 1), 0);
+    /* a second edge in the same TMR2 tick: no time passed, no period, the wrap still pending
+     * (not a whole timer period of 0xFFFF ticks) */
+    CHECK_EQ(speed_capture(&c, 0xFFF0, 1, 1), 0);
+    w = speed_window_take(&c);
+    CHECK_EQ(w.n, 1);
+    CHECK_EQ(w.sum, 0xF0);
+    CHECK_EQ(w.edges, 3);
 }
