@@ -37,14 +37,14 @@ def is_run_folder(out: Path) -> bool:
 
 
 def stage(out: Path) -> Path:
-    """Where a run into `out` writes: `out` itself when it is new or empty (created); a new
+    """Where a run into `out` writes: `out` itself when it is new or empty (not created here:
+    a run refused for bad input leaves nothing); a new
     hidden folder beside it (publish() swaps it in) when it holds an earlier run; `out` itself
     when it holds other files too or is where we are (a shell in it would be left in a deleted
     folder), after removing the earlier run's report (so no verdict stands beside files it
     does not describe)."""
     if not out.exists() or (out.is_dir() and not any(out.iterdir())):
-        out.mkdir(parents=True, exist_ok=True)
-        return out
+        return out  # the run creates it once its input has been checked
     here = Path.cwd().resolve()
     if not is_run_folder(out) or out.resolve() in (here, *here.parents):
         for name in REPORTS:

@@ -92,7 +92,8 @@ def test_the_working_folder_is_never_swapped_away(tmp_path, monkeypatch):
 
 def test_stage_and_publish_swap_a_run_folder(tmp_path):
     out = tmp_path / "run"
-    assert staging.stage(out) == out and out.is_dir()  # new: written in place
+    assert staging.stage(out) == out and not out.exists()  # new: written in place, by the run
+    out.mkdir()
     (out / "report.txt").write_text("old\n")
     (out / "reproducers").mkdir()
     staged = staging.stage(out)
