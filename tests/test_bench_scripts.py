@@ -55,3 +55,13 @@ def test_engine_bench_quick_json_has_every_figure_numeric_with_its_target():
             assert _number(r["target"]) and isinstance(r["met"], bool), r
     fuzz = [r for r in rows if r["name"].startswith("fuzz")]
     assert all(_number(r["extra"]["findings"]) for r in fuzz)  # counted, whatever they are
+
+
+def test_reader_damage_bench_reports_its_figures(tmp_path):
+    proc = subprocess.run([sys.executable, str(ROOT / "bench" / "reader_damage_bench.py"),
+                           "--files", "40", "--keep", str(tmp_path)], cwd=ROOT,
+                          capture_output=True, text=True, timeout=300)
+    assert proc.returncode == 0, proc.stderr[-3000:]
+    line = proc.stdout.strip()
+    assert line.startswith("40 damaged recordings in ") and "0 other exception(s)" in line
+    assert "refused with RecordingError" in line and "peak RSS" in line

@@ -370,10 +370,13 @@ def cmd_decode(args: argparse.Namespace) -> int:
         return _fail(f"decode: {e}")
     if not rows:
         _no_match_warning(args)
-    if args.json:
-        sys.stdout.write("".join(r.to_json() + "\n" for r in rows))
-    else:
-        sys.stdout.write(reading.format_rows(rows, t0) + "\n")
+    try:
+        with reading.damaged(args.input):  # a decoded field missing: the file is damaged
+            text = ("".join(r.to_json() + "\n" for r in rows) if args.json
+                    else reading.format_rows(rows, t0) + "\n")
+    except reading.RecordingError as e:
+        return _fail(f"decode: {e}")
+    sys.stdout.write(text)
     return 0
 
 
@@ -433,17 +436,18 @@ def cmd_view(args: argparse.Namespace) -> int:
         if problem is not None:
             return _fail(f"view: {problem}")
     try:
-        rd = run_data.load(args.input)
+        with reading.damaged(args.input):
+            rd = run_data.load(args.input)
+            if args.output is not None:
+                from hil.capture.rerun_view import write_rrd
+
+                write_rrd(rd, args.output)
+            if args.png is not None:
+                from hil.capture.summary_plot import write_png
+
+                write_png(rd, args.png, title=f"dsNavCon capture: {Path(args.input).name}")
     except (OSError, reading.RecordingError) as e:
         return _fail(f"view: {e}")
-    if args.output is not None:
-        from hil.capture.rerun_view import write_rrd
-
-        write_rrd(rd, args.output)
-    if args.png is not None:
-        from hil.capture.summary_plot import write_png
-
-        write_png(rd, args.png, title=f"dsNavCon capture: {Path(args.input).name}")
     return 0
 
 
@@ -456,7 +460,9 @@ def cmd_export_pcap(args: argparse.Namespace) -> int:
     if problem is not None:
         return _fail(f"export pcap: {problem}")
     try:
-        n = _export_to(args.output, lambda tmp: export(args.input, tmp, per=args.per, bus=args.bus))
+        with reading.damaged(args.input):
+            n = _export_to(args.output,
+                           lambda tmp: export(args.input, tmp, per=args.per, bus=args.bus))
     except (OSError, reading.RecordingError) as e:
         return _fail(f"export pcap: {e}")
     print(f"export pcap: {n} records -> {args.output}", file=sys.stderr)
@@ -472,10 +478,12 @@ def cmd_export_can(args: argparse.Namespace) -> int:
     if problem is not None:
         return _fail(f"export can: {problem}")
     try:
-        missing = missing_channel(args.input, args.channel)
-        if missing is not None:
-            _warn(f"export can: {missing}")
-        n = _export_to(args.output, lambda tmp: export(args.input, tmp, channel=args.channel))
+        with reading.damaged(args.input):
+            missing = missing_channel(args.input, args.channel)
+            if missing is not None:
+                _warn(f"export can: {missing}")
+            n = _export_to(args.output,
+                           lambda tmp: export(args.input, tmp, channel=args.channel))
     except (OSError, reading.RecordingError, ValueError) as e:
         return _fail(f"export can: {e}")
     print(f"export can: {n} frames -> {args.output}", file=sys.stderr)

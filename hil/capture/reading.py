@@ -9,12 +9,17 @@ from __future__ import annotations
 
 import base64
 import bisect
+import errno
+import functools
+import inspect
 import json
 import os
 import struct
 from collections.abc import Callable, Iterator
+from contextlib import contextmanager
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Any
 
 from mcap.exceptions import McapError
 from mcap.reader import make_reader
@@ -25,6 +30,57 @@ from hil.capture.stream_stats import StreamStats
 
 class RecordingError(ValueError):
     """A recording cannot be read (not MCAP, or truncated: run `hil capture repair`)."""
+
+
+def _damage_types() -> tuple[type[BaseException], ...]:
+    """What a damaged file's bytes can raise, in the readers (the mcap package, zstd, lz4,
+    json, base64, struct) and in code that uses what they decoded (a field missing or of
+    another type): each is turned into a RecordingError naming the file (damaged())."""
+    import zstandard
+
+    return (McapError, ValueError, KeyError, IndexError, TypeError, AttributeError, EOFError,
+            struct.error, OverflowError, MemoryError, RecursionError, RuntimeError,
+            zstandard.ZstdError)
+
+
+@contextmanager
+def damaged(path: str | Path) -> Iterator[None]:
+    """Inside: whatever a damaged recording at `path` makes the code raise comes out as a
+    RecordingError with the file, the cause and what to do (an error of the file system, an
+    OSError other than EINVAL, stays one)."""
+    try:
+        yield
+    except RecordingError:
+        raise
+    except OSError as e:
+        if e.errno != errno.EINVAL:
+            raise  # the file system's (missing, denied, I/O): not the file's bytes
+        raise _damage(path, e) from e  # a seek to where a damaged offset points
+    except _damage_types() as e:
+        raise _damage(path, e) from e
+
+
+def _damage(path: str | Path, e: BaseException) -> RecordingError:
+    what = f"{type(e).__name__}: {e}" if str(e) else type(e).__name__
+    return RecordingError(
+        f"{path}: a damaged recording ({what[:200]}); if the run was cut short, recover what "
+        f"it holds with `hil capture repair {path} -o fixed.mcap`")
+
+
+def _guarded(fn: Callable[..., Any]) -> Callable[..., Any]:
+    """A reader of a path whose damage comes out as RecordingError (generators included)."""
+    if inspect.isgeneratorfunction(fn):
+        @functools.wraps(fn)
+        def gen(path, *args, **kwargs):
+            with damaged(path):
+                yield from fn(path, *args, **kwargs)
+        return gen
+
+    @functools.wraps(fn)
+    def call(path, *args, **kwargs):
+        with damaged(path):
+            return fn(path, *args, **kwargs)
+    return call
 
 
 @dataclass(frozen=True)
@@ -108,6 +164,7 @@ def _reader(f):
     return r, summary
 
 
+@_guarded
 def metadata(path: str | Path) -> dict[str, dict[str, str]]:
     """All metadata records of a recording, by name."""
     with open(path, "rb") as f:
@@ -115,6 +172,7 @@ def metadata(path: str | Path) -> dict[str, dict[str, str]]:
         return {m.name: dict(m.metadata) for m in r.iter_metadata()}
 
 
+@_guarded
 def channels(path: str | Path) -> list[tuple[str, dict[str, str]]]:
     """(topic, channel metadata) of every channel of a recording, in id order."""
     with open(path, "rb") as f:
@@ -122,6 +180,7 @@ def channels(path: str | Path) -> list[tuple[str, dict[str, str]]]:
         return [(c.topic, dict(c.metadata)) for _cid, c in sorted(s.channels.items())]
 
 
+@_guarded
 def time_range(path: str | Path) -> tuple[int, int]:
     """(first, last) message log time in ns."""
     with open(path, "rb") as f:
@@ -130,6 +189,7 @@ def time_range(path: str | Path) -> tuple[int, int]:
         return (st.message_start_time, st.message_end_time) if st else (0, 0)
 
 
+@_guarded
 def iter_messages(
     path: str | Path,
     topic_filter=None,
@@ -252,6 +312,7 @@ def _decompress(c: fmt.ChunkRecord) -> bytes:
     return lz4.frame.decompress(c.packed)
 
 
+@_guarded
 def rows(
     path: str | Path,
     *,
@@ -317,6 +378,7 @@ def _fmt(v) -> str:
     return str(v)
 
 
+@_guarded
 def stats(path: str | Path) -> list[StreamStats]:
     """Per bus and direction: bytes, packets per command, errors per code, duration and rate."""
     out: dict[tuple[str, str], StreamStats] = {}
