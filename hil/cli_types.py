@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import math
 import os
 from pathlib import Path
 
@@ -28,6 +29,33 @@ def non_negative_int(text: str) -> int:
     if n < 0:
         raise argparse.ArgumentTypeError(f"{n} is not allowed: give a whole number >= 0")
     return n
+
+
+def _seconds(text: str) -> float:
+    try:
+        x = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not a number of seconds") from None
+    if not math.isfinite(x):
+        raise argparse.ArgumentTypeError(f"{text} is not allowed: give a finite number of "
+                                         "seconds")
+    return x
+
+
+def positive_seconds(text: str) -> float:
+    """A duration > 0 s (a lease, a timeout)."""
+    x = _seconds(text)
+    if x <= 0:
+        raise argparse.ArgumentTypeError(f"{text} is not allowed: give seconds > 0")
+    return x
+
+
+def non_negative_seconds(text: str) -> float:
+    """A duration >= 0 s (0 meaning 'none' or 'until stopped', as the option says)."""
+    x = _seconds(text)
+    if x < 0:
+        raise argparse.ArgumentTypeError(f"{text} is not allowed: give seconds >= 0")
+    return x
 
 
 def out_folder_problem(out: Path, option: str = "--out") -> str | None:

@@ -249,6 +249,11 @@ def test_a_failed_run_does_not_touch_the_demo_folder(tmp_path):
         (["tap", "--port", "loop://", "-o", "{tmp}/x.mcap", "--baud", "0"], ["--baud", "0"]),
         (["tap", "--port", "socket://host:99999", "-o", "{tmp}/x.mcap"],
          ["--port socket://host:99999", "1..65535"]),
+        (["farm", "lock", "--lease", "-3", "bench-1"], ["--lease", "-3", "> 0"]),
+        (["farm", "lock", "--lease", "0", "bench-1"], ["--lease", "0", "> 0"]),
+        (["farm", "lock", "--wait", "-1", "bench-1"], ["--wait", "-1", ">= 0"]),
+        (["farm", "lock", "--lease", "nan", "bench-1"], ["--lease", "nan", "finite"]),
+        (["farm", "watch", "--seconds", "-1", "bench-1"], ["--seconds", "-1", ">= 0"]),
     ],
 )
 def test_numbers_out_of_range_are_refused(tmp_path, args, words):

@@ -28,6 +28,7 @@ from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
+from hil.cli_types import non_negative_seconds, positive_seconds
 from hil.farm import keys
 from hil.farm.config import (
     DEFAULT_ENDPOINT,
@@ -77,10 +78,11 @@ def add_parser(subparsers: Any) -> argparse.ArgumentParser:
 
     lk = sub.add_parser("lock", help="hold a rig's lock while this command (or CMD) runs")
     lk.add_argument("rig")
-    lk.add_argument("--wait", type=float, default=0.0,
+    lk.add_argument("--wait", type=non_negative_seconds, default=0.0,
                     help="seconds to wait while someone else holds it (default 0)")
     lk.add_argument("--owner", default=None, help="who holds it (default user@host:pid)")
-    lk.add_argument("--lease", type=float, default=3.0, help="lease seconds (default 3)")
+    lk.add_argument("--lease", type=positive_seconds, default=3.0,
+                    help="lease seconds, > 0 (default 3)")
     lk.add_argument("cmd", nargs=argparse.REMAINDER, metavar="-- CMD",
                     help="run CMD with the lock (HIL_FARM_TOKEN), then release it; the "
                     "options of `lock` go before the rig's name")
@@ -98,7 +100,7 @@ def add_parser(subparsers: Any) -> argparse.ArgumentParser:
     w.add_argument("rig")
     w.add_argument("--streams", default=",".join(keys.STREAMS),
                    help=f"comma-separated streams (default {','.join(keys.STREAMS)})")
-    w.add_argument("--seconds", type=float, default=0.0,
+    w.add_argument("--seconds", type=non_negative_seconds, default=0.0,
                    help="stop after this many seconds (default 0: until Ctrl-C)")
     w.add_argument("--json", action="store_true", help="one JSON line per message")
     w.add_argument("-o", "--out", type=Path, default=None, metavar="RUN.mcap",
