@@ -19,6 +19,8 @@ import tempfile
 from pathlib import Path
 from typing import Any
 
+from hil.file_modes import new_dir_mode
+
 _AT_FDCWD = -100
 _RENAME_EXCHANGE = 2
 
@@ -70,7 +72,7 @@ def publish(staged: Path, out: Path) -> None:
     """The finished run in `staged` becomes `out`; the earlier run's files go."""
     if staged == out:
         return
-    staged.chmod(0o777 & ~_umask())  # mkdtemp made it private; a folder as mkdir makes it
+    staged.chmod(new_dir_mode())  # mkdtemp made it private; a folder as mkdir makes it
     if _exchange(staged, out):
         shutil.rmtree(staged)  # now the earlier run
         return
@@ -78,12 +80,6 @@ def publish(staged: Path, out: Path) -> None:
     os.rename(out, old / "run")
     os.rename(staged, out)
     shutil.rmtree(old)
-
-
-def _umask() -> int:
-    mask = os.umask(0o22)
-    os.umask(mask)
-    return mask
 
 
 def moved(value: Any, staged: Path, out: Path) -> Any:

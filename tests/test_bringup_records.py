@@ -85,6 +85,19 @@ def test_an_interrupted_write_keeps_the_old_file_and_no_temp(tmp_path, monkeypat
     assert target.read_bytes() == b"new"
 
 
+def test_records_get_the_mode_every_other_output_gets(tmp_path):
+    """0666 less the umask, as open() gives (mkstemp alone made them 0600)."""
+    old = os.umask(0o022)
+    try:
+        records.atomic_write(tmp_path / "rec.json", b"{}")
+        os.umask(0o027)
+        records.atomic_write(tmp_path / "rec2.json", b"{}")
+    finally:
+        os.umask(old)
+    assert (tmp_path / "rec.json").stat().st_mode & 0o777 == 0o644
+    assert (tmp_path / "rec2.json").stat().st_mode & 0o777 == 0o640
+
+
 def test_batch_summary_counts_boards_yield_and_first_pass(tmp_path):
     cbs = _callbacks(tmp_path)
     run_board("SN-A", callbacks=cbs)

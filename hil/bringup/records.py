@@ -40,6 +40,7 @@ from openhtf.output.callbacks import json_factory
 from openhtf.util import validators
 
 from hil.bringup import db as station_db
+from hil.file_modes import new_file_mode
 
 #: the attachment a board's report embeds
 STEP_RESPONSE = "step_response.png"
@@ -211,6 +212,7 @@ def atomic_write(path: Path, data: bytes) -> None:
     path.parent.mkdir(parents=True, exist_ok=True)
     fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
     try:
+        os.fchmod(fd, new_file_mode())  # mkstemp makes it 0600; a record is ordinary output
         with os.fdopen(fd, "wb") as fh:
             fh.write(data)
             fh.flush()

@@ -20,6 +20,7 @@ from pathlib import Path
 
 from hil.capture.packet_fields import DIRECTIONS
 from hil.cli_types import positive_int
+from hil.file_modes import new_file_mode
 from protocol import BAUD
 from protocol.directions import REPLY, REQUEST
 
@@ -110,18 +111,12 @@ def _replacing(path: str | Path) -> Iterator[str]:
             with contextlib.suppress(OSError):
                 os.chmod(tmp, p.stat().st_mode & 0o7777)
         else:
-            os.chmod(tmp, 0o666 & ~_umask())
+            os.chmod(tmp, new_file_mode())
         os.replace(tmp, p)
     except BaseException:
         with contextlib.suppress(OSError):
             os.unlink(tmp)
         raise
-
-
-def _umask() -> int:
-    mask = os.umask(0)
-    os.umask(mask)
-    return mask
 
 
 def _export_to(path: str | Path, write: Callable[[str], int]) -> int:
