@@ -5,6 +5,7 @@ from __future__ import annotations
 import argparse
 import math
 import os
+import re
 from pathlib import Path
 
 
@@ -56,6 +57,32 @@ def non_negative_seconds(text: str) -> float:
     if x < 0:
         raise argparse.ArgumentTypeError(f"{text} is not allowed: give seconds >= 0")
     return x
+
+
+def tcp_port(text: str) -> int:
+    """A TCP port to listen on: 1..65535, or 0 for a free one the system picks."""
+    n = _int(text)
+    if not 0 <= n <= 65535:
+        raise argparse.ArgumentTypeError(f"{n} is not a TCP port: give 1..65535 (0: a free "
+                                         "one)")
+    return n
+
+
+def regex(text: str) -> str:
+    """A regular expression that compiles (the pattern itself is kept)."""
+    try:
+        re.compile(text)
+    except re.error as e:
+        raise argparse.ArgumentTypeError(f"{text!r} is not a regular expression: {e}") from None
+    return text
+
+
+def non_empty(text: str) -> str:
+    """A value that must say something (an empty one would silently mean the default)."""
+    if not text.strip():
+        raise argparse.ArgumentTypeError("an empty value is not allowed: give one, or leave "
+                                         "the option out for its default")
+    return text
 
 
 def out_folder_problem(out: Path, option: str = "--out") -> str | None:

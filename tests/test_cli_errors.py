@@ -254,11 +254,21 @@ def test_a_failed_run_does_not_touch_the_demo_folder(tmp_path):
         (["farm", "lock", "--wait", "-1", "bench-1"], ["--wait", "-1", ">= 0"]),
         (["farm", "lock", "--lease", "nan", "bench-1"], ["--lease", "nan", "finite"]),
         (["farm", "watch", "--seconds", "-1", "bench-1"], ["--seconds", "-1", ">= 0"]),
+        (["bringup", "run", "--page", "70000", "--serial", "SN0001", "--out", "{tmp}/b"],
+         ["--page", "70000", "1..65535"]),
+        (["bringup", "run", "--serial-pattern", "[", "--serial", "SN0001", "--out", "{tmp}/b"],
+         ["--serial-pattern", "not a regular expression"]),
+        (["bringup", "run", "--batch=", "--serial", "SN0001", "--out", "{tmp}/b"],
+         ["--batch", "empty value"]),
+        (["sim", "dspid", "--plant", "nosuch", "--seconds", "0.1"],
+         ["no plant 'nosuch'", "known plants"]),
+        (["arrival", "--firmware", "nosuch", "--trials", "1"],
+         ["--firmware nosuch", "built: "]),
     ],
 )
 def test_numbers_out_of_range_are_refused(tmp_path, args, words):
     refused(hil(*[a.format(tmp=tmp_path) for a in args]), *words)
-    assert not (tmp_path / "x.mcap").exists()
+    assert not (tmp_path / "x.mcap").exists() and not (tmp_path / "b").exists()
 
 
 def test_decode_of_a_bus_that_is_not_there_warns_and_exits_0(run):

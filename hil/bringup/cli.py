@@ -23,7 +23,13 @@ from hil import fixtures, schemas
 from hil.bringup import report_cli
 from hil.bringup.defaults import DEFAULT_OUT, SERIAL_PATTERN, SQLITE_NAME
 from hil.bringup.faults import FAULTS, check_fault
-from hil.cli_types import non_negative_int, out_folder_problem, positive_int
+from hil.cli_types import (
+    non_empty,
+    out_folder_problem,
+    positive_int,
+    regex,
+    tcp_port,
+)
 from hil.targets import check_target
 
 if TYPE_CHECKING:
@@ -76,7 +82,7 @@ def add_parser(subparsers: argparse._SubParsersAction) -> None:
     run.add_argument("--fault", action="append", default=[], metavar="SLOT:NAME",
                      help="sim: make slot SLOT's board faulty; NAME is one of "
                           + ", ".join(FAULTS))
-    run.add_argument("--batch", default=None,
+    run.add_argument("--batch", type=non_empty, default=None,
                      help="the production batch: record metadata and the records' folder "
                           "--out/BATCH/ (letters, digits, '.', '-', '_'; default the station "
                           "file's, else today's date, UTC)")
@@ -86,7 +92,7 @@ def add_parser(subparsers: argparse._SubParsersAction) -> None:
     run.add_argument("--db", default=None, metavar="URL",
                      help="the station database, e.g. postgresql+psycopg://user@host/bringup "
                           f"(default: SQLite, --out/{SQLITE_NAME})")
-    run.add_argument("--page", type=non_negative_int, default=None, metavar="PORT",
+    run.add_argument("--page", type=tcp_port, default=None, metavar="PORT",
                      help="serve the operator's page on http://127.0.0.1:PORT/ while the "
                           "slots run (0: a free port; the URL is printed)")
     run.add_argument("--page-hold", type=float, default=0.0, metavar="S",
@@ -98,7 +104,7 @@ def add_parser(subparsers: argparse._SubParsersAction) -> None:
     run.add_argument("--known-serials", type=Path, default=None, metavar="FILE",
                      help="a file of the batch's serial numbers, one a line: any other is "
                           "refused")
-    run.add_argument("--serial-pattern", default=SERIAL_PATTERN,
+    run.add_argument("--serial-pattern", type=regex, default=SERIAL_PATTERN,
                      help=f"what a serial number looks like (regex; default {SERIAL_PATTERN})")
     run.add_argument("--phase-timeout", type=float, default=60.0, metavar="S",
                      help="wall seconds a phase may take before its slot counts as hung "

@@ -16,6 +16,7 @@ from dataclasses import asdict
 from pathlib import Path
 
 from hil.cli_types import non_negative_int, positive_int
+from hil.engine.process import SimError, built_firmwares, node_object
 from hil.fuzz import arrival
 from hil.fuzz.reproducer import OUT
 
@@ -40,6 +41,17 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
     return p
 
 
+def _firmware_problem(firmware: str) -> str | None:
+    """Why --firmware names nothing that can run, or None."""
+    if firmware.endswith(".so") or "/" in firmware:
+        return None if Path(firmware).is_file() else "no such node object (.so) file"
+    if node_object(firmware).exists():
+        return None
+    known = ", ".join(built_firmwares()) or "none"
+    return (f"no firmware of that name is built ({node_object(firmware)}); built: {known} "
+            "(make -C firmware, or set HIL_BUILD)")
+
+
 def _report(result: arrival.ArrivalResult, as_json: bool, saved: Path | None) -> None:
     doc = {"case": asdict(result.case), "reported": result.reported, "truth": result.truth,
            "lost": result.lost, "replies": result.replies, "window_ns": result.window_ns,
@@ -56,6 +68,10 @@ def _report(result: arrival.ArrivalResult, as_json: bool, saved: Path | None) ->
 
 
 def main(args: argparse.Namespace) -> int:
+    problem = _firmware_problem(args.firmware)
+    if problem is not None:
+        print(f"hil arrival: --firmware {args.firmware}: {problem}", file=sys.stderr)
+        return 2
     try:
         if args.replay is not None:
             case = arrival.load(args.replay)
@@ -76,6 +92,6 @@ def main(args: argparse.Namespace) -> int:
                                  note=f"found by hil arrival on {case.firmware}")
         _report(result, args.json, saved)
         return 0 if result.passed else 1
-    except ValueError as e:
+    except (ValueError, SimError) as e:  # SimError: no such firmware built
         print(f"hil arrival: {e}", file=sys.stderr)
         return 2

@@ -31,6 +31,7 @@ from hil.engine import link
 from hil.engine.bench import Bench, BusSpec, HeartbeatSpec, NodeSpec, PlantSpec, SlaveSpec
 from hil.engine.process import SimCrashed, SimError, built_firmwares, node_object
 from hil.engine.session import BenchSession
+from hil.fixtures import FixtureError
 from hil.sim.link import Hang, PinChange, PwmChange, Trap, UartTx
 
 ENABLE_AT_NS = 1_000_000  # the supervisor comes up after the motor controllers
@@ -121,7 +122,7 @@ def run(args: argparse.Namespace) -> int:
         return 2
     try:
         session = _start(args)
-    except SimError as e:
+    except (SimError, FixtureError) as e:  # FixtureError: --plant names no plant file
         print(f"hil sim: {e}", file=sys.stderr)
         return 2
     if args.realtime:
