@@ -191,7 +191,8 @@ def test_postgresql_takes_slots_storing_at_once(postgres_url, tmp_path):
     report = build_report(db, "P1")
     db.close()
     [b] = report["batches"]
-    assert (b["boards"], b["passed"], b["failed"]) == (4, 3, 1)
+    # P-3's run ended in an ERROR (its heartbeat phase raised): no verdict, apart
+    assert (b["boards"], b["passed"], b["failed"], b["unjudged"]) == (3, 3, 0, 1)
     vbus = next(m for m in report["measurements"] if m["measurement"] == "vbus")
     assert sorted(vbus["values"]) == pytest.approx([11.8, 11.9, 12.0, 12.1])
     assert report["failed_boards"][0]["serial"] == "P-3"

@@ -106,16 +106,19 @@ def test_batch_summary_counts_boards_yield_and_first_pass(tmp_path):
     run_board("SN-B", callbacks=cbs, slot=1)                 # passes the second time
     json_path, html_path = records.write_batch_summary(tmp_path, "B1")
     summary = json.loads(json_path.read_text())
-    assert summary["boards"] == 3 and summary["runs"] == 4
-    assert summary["passed"] == 2 and summary["failed"] == 1
-    assert summary["yield"] == pytest.approx(2 / 3)
-    assert summary["first_pass_yield"] == pytest.approx(1 / 3)
+    # SN-C's run ended in an ERROR (its phase raised): no verdict on the board, so it is in
+    # no yield, and counted apart
+    assert summary["boards"] == 2 and summary["runs"] == 4 and summary["unjudged"] == 1
+    assert summary["passed"] == 2 and summary["failed"] == 0 and summary["error_runs"] == 1
+    assert summary["yield"] == pytest.approx(1.0)
+    assert summary["first_pass_yield"] == pytest.approx(1 / 2)
     b = {x["serial"]: x for x in summary["board_list"]}
     assert (b["SN-B"]["first_outcome"], b["SN-B"]["outcome"], b["SN-B"]["runs"]) == \
         ("FAIL", "PASS", 2)
-    assert b["SN-C"]["outcome"] == "ERROR"
+    assert b["SN-C"]["outcome"] is None and b["SN-C"]["last_run"] == "ERROR"
     page = html_path.read_text()
-    assert "yield 66.7 %" in page and "first-pass yield 33.3 %" in page
+    assert "yield 100.0 %" in page and "first-pass yield 50.0 %" in page
+    assert "no verdict (ERROR)" in page
     assert f"<a href='{b['SN-A']['report']}'>SN-A</a>" in page
 
 

@@ -112,7 +112,10 @@ def test_the_batch_summary_is_written_when_slots_hung_or_died(spoiled_run):
     assert station.summary == (out / "S1" / "batch_summary.json",
                                out / "S1" / "batch_summary.html")
     summary = json.loads(station.summary[0].read_text())
-    assert (summary["boards"], summary["passed"], summary["failed"]) == (3, 1, 2)
+    # the hung board is judged (TIMEOUT); the killed simulator's run is the station's ERROR,
+    # apart from the yield
+    assert (summary["boards"], summary["passed"], summary["failed"]) == (2, 1, 1)
+    assert (summary["unjudged"], summary["error_runs"]) == (1, 1)
     assert [b["outcome"] for b in summary["board_list"]][0] == "PASS"
     assert "SN-A003" in station.summary[1].read_text()
 

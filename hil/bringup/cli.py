@@ -14,6 +14,7 @@ being out of reach does not change it: the runs are spooled for `hil bringup db 
 from __future__ import annotations
 
 import argparse
+import signal
 import sys
 import time
 from pathlib import Path
@@ -272,7 +273,7 @@ def _hold_page(page: PageServer, seconds: float) -> None:
 
 def _run(args: argparse.Namespace, stdin: TextIO | None = None) -> int:
     from hil.bringup import web
-    from hil.bringup.station import SerialError, quiet_openhtf
+    from hil.bringup.station import SerialError, aborting_on, quiet_openhtf
 
     try:
         station = plan(args, stdin or sys.stdin)
@@ -289,18 +290,30 @@ def _run(args: argparse.Namespace, stdin: TextIO | None = None) -> int:
             return 2
         print(f"operator's page: {page.url}", flush=True)
     quiet_openhtf()
+    # The station owns SIGINT and SIGTERM while it runs (OpenHTF's own SIGINT handler walks
+    # its tests while the slots change them): each running test ends ABORTED with its record.
     try:
-        results = station.run()
+        with aborting_on(station, announce=_announce_stop):
+            results = station.run()
+        aborted = sum(r.outcome == "ABORTED" for r in results)
         passed = sum(r.passed for r in results)
         _print_where(station)
-        print(f"{passed} of {len(results)} board(s) passed; records in "
-              f"{station.out_dir / station.batch}/", flush=True)
-        if page is not None:
+        print(f"{passed} of {len(results) - aborted} board(s) passed"
+              + (f", {aborted} aborted (no verdict: test them again)" if aborted else "")
+              + f"; records in {station.out_dir / station.batch}/", flush=True)
+        if page is not None and not station.aborted:
             _hold_page(page, args.page_hold)
     finally:
         if page is not None:
             page.close()
+    if station.aborted:
+        return 128 + station.aborted
     return 0 if passed == len(results) else 1
+
+
+def _announce_stop(signum: int) -> None:
+    print(f"hil bringup run: {signal.Signals(signum).name}: stopping the slots (each "
+          "running board's record is written as ABORTED)", file=sys.stderr, flush=True)
 
 
 def _print_where(station: Station) -> None:

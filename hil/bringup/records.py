@@ -40,6 +40,7 @@ from openhtf.output.callbacks import json_factory
 from openhtf.util import validators
 
 from hil.bringup import db as station_db
+from hil.bringup import verdicts
 from hil.file_modes import new_file_mode
 
 #: the attachment a board's report embeds
@@ -388,23 +389,22 @@ def batch_summary(out_dir: Path, batch: str) -> dict[str, Any]:
         recs.append((int(rec.get("start_time_millis") or 0), path, rec))
     recs.sort(key=lambda t: (t[0], t[1].name))
     boards: dict[str, dict[str, Any]] = {}
+    outcomes: dict[str, list[str]] = {}
     for _start, path, rec in recs:
         serial = str(rec["dut_id"])
         b = boards.setdefault(serial, {"serial": serial, "runs": 0, "first_outcome": None,
-                                       "outcome": None, "record": None, "report": None,
-                                       "slot": None})
+                                       "outcome": None, "last_run": None, "record": None,
+                                       "report": None, "slot": None})
         b["runs"] += 1
-        b["first_outcome"] = b["first_outcome"] or rec["outcome"]
-        b["outcome"] = rec["outcome"]
+        b["last_run"] = str(rec["outcome"])
         b["record"] = path.name
         b["report"] = path.with_suffix(".html").name
         b["slot"] = (rec.get("metadata") or {}).get("slot")
-    n = len(boards)
-    passed = sum(1 for b in boards.values() if b["outcome"] == "PASS")
-    first = sum(1 for b in boards.values() if b["first_outcome"] == "PASS")
-    return {"batch": batch, "boards": n, "runs": len(recs), "passed": passed,
-            "failed": n - passed, "yield": passed / n if n else None,
-            "first_pass_yield": first / n if n else None,
+        outcomes.setdefault(serial, []).append(str(rec["outcome"]))
+    for serial, b in boards.items():
+        # the first and last verdicts (an aborted or errored run judges no board)
+        b["first_outcome"], b["outcome"] = verdicts.first_and_last(outcomes[serial])
+    return {"batch": batch, "runs": len(recs), **verdicts.yields(outcomes.values()),
             "board_list": sorted(boards.values(), key=lambda b: b["serial"])}
 
 
@@ -421,13 +421,18 @@ def write_batch_summary(out_dir: Path, batch: str) -> tuple[Path, Path]:
     rows = "\n".join(
         f"<tr><td><a href='{e(b['report'])}'>{e(b['serial'])}</a></td>"
         f"<td class='num'>{e(_fmt(b['slot']))}</td><td class='num'>{b['runs']}</td>"
-        f"<td class='{e(b['first_outcome'])}'>{e(b['first_outcome'])}</td>"
-        f"<td class='{e(b['outcome'])}'>{e(b['outcome'])}</td></tr>"
+        f"<td class='{e(b['first_outcome'] or b['last_run'])}'>"
+        f"{e(b['first_outcome'] or '-')}</td>"
+        f"<td class='{e(b['outcome'] or b['last_run'])}'>"
+        f"{e(b['outcome'] or 'no verdict (' + b['last_run'] + ')')}</td></tr>"
         for b in summary["board_list"])
     page = (f"<!doctype html><html><head><meta charset='utf-8'><title>Batch {e(batch)}</title>"
             f"<style>{_CSS}</style></head><body><h1>Batch {e(batch)}</h1>"
-            f"<p>{summary['boards']} boards, {summary['passed']} passed, {summary['failed']} "
-            f"failed: yield {pct}, first-pass yield {fpy} ({summary['runs']} runs)</p>"
+            f"<p>{summary['boards']} boards judged, {summary['passed']} passed, "
+            f"{summary['failed']} failed: yield {pct}, first-pass yield {fpy} "
+            f"({summary['runs']} runs; apart: {summary['aborted_runs']} aborted, "
+            f"{summary['error_runs']} ended by a station error, {summary['unjudged']} "
+            "board(s) with no verdict yet)</p>"
             "<table><tr><th>serial</th><th>slot</th><th>runs</th><th>first</th>"
             f"<th>last</th></tr>\n{rows}\n</table></body></html>\n")
     atomic_write(html_path, page.encode("utf-8"))

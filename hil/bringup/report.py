@@ -18,6 +18,7 @@ from typing import Any
 from sqlalchemy import select
 
 from hil.bringup import db as station_db
+from hil.bringup import verdicts
 
 
 class ReportError(RuntimeError):
@@ -94,19 +95,16 @@ def build_report(db: station_db.StationDB, batch: str | None = None) -> dict[str
     for row in run_rows:
         key = (row["name"], row["dut_serial"])
         entry = boards.setdefault(key, {"batch": row["name"], "serial": row["dut_serial"],
-                                        "runs": 0, "first": row, "last": row})
+                                        "runs": 0, "first": row, "last": row,
+                                        "outcomes": []})
         entry["runs"] += 1
         entry["last"] = row
+        entry["outcomes"].append(row["outcome"])
     batches_out = []
     for name in sorted({k[0] for k in boards}):
         mine = [e for k, e in boards.items() if k[0] == name]
-        n = len(mine)
-        passed = sum(e["last"]["outcome"] == "PASS" for e in mine)
-        first = sum(e["first"]["outcome"] == "PASS" for e in mine)
-        batches_out.append({"batch": name, "boards": n,
-                            "runs": sum(e["runs"] for e in mine), "passed": passed,
-                            "failed": n - passed, "yield": passed / n,
-                            "first_pass_yield": first / n})
+        batches_out.append({"batch": name, "runs": sum(e["runs"] for e in mine),
+                            **verdicts.yields(e["outcomes"] for e in mine)})
 
     # phases: of the runs that ran a phase, how many passed it
     by_phase: dict[str, dict[str, Any]] = {}
@@ -148,8 +146,8 @@ def build_report(db: station_db.StationDB, batch: str | None = None) -> dict[str
     failed_out = []
     for e in sorted(boards.values(), key=lambda x: (x["batch"], x["serial"])):
         last = e["last"]
-        if last["outcome"] == "PASS":
-            continue
+        if verdicts.first_and_last(e["outcomes"])[1] == "PASS":
+            continue  # its last verdict passed (an aborted retest after it judges nothing)
         bad = sorted((ph for ph in phases_by_run[last["id"]]
                       if ph["outcome"] not in ("PASS", "SKIP")), key=lambda x: x["seq"])
         failed_out.append({"batch": e["batch"], "serial": e["serial"], "runs": e["runs"],

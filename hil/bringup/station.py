@@ -13,13 +13,15 @@ writes the batch summary (records.write_batch_summary).
 
 from __future__ import annotations
 
+import contextlib
 import logging
 import os
 import re
+import signal
 import sys
 import threading
 import time
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Iterator, Sequence
 from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import TextIO
@@ -76,6 +78,14 @@ def default_batch() -> str:
     return time.strftime("%Y-%m-%d", time.gmtime())
 
 
+# How long Station.abort() waits for a test it found registered to start (and be aborted).
+ABORT_WAIT_S = 10.0
+
+
+class StationAborted(Exception):
+    """The station was stopped before this slot's test began."""
+
+
 @dataclass
 class SlotResult:
     """How one slot ended."""
@@ -130,6 +140,11 @@ def summarise(rec: TestRecord, slot: int, serial: str,
             break
     if outcome == "PASS":
         message = "all checks passed"
+    elif outcome == "ABORTED":
+        # stopped by the operator (Ctrl-C, SIGTERM): what the phases said after that is the
+        # abort's doing, not the board's
+        where = f"during {failed!r}" if failed else "before its first phase"
+        message = f"aborted {where}: no verdict on this board (test it again)"
     elif not message:
         detail = "; ".join(d.description for d in rec.outcome_details)
         message = detail or outcome.lower()
@@ -175,6 +190,11 @@ class Station:
         self.summary_error: str | None = None
         self.contexts: list[SlotContext] = []
         self.processes: list = []  # the slots' processes (workers="processes")
+        #: the signal that aborted the run (abort()), 0 while none did
+        self.aborted = 0
+        self._running: dict[int, htf.Test] = {}  # slot -> its test while it runs here
+        # re-entrant: abort() also runs as a signal handler, in the thread that may hold it
+        self._running_lock = threading.RLock()
         if self.workers not in ("threads", "processes"):
             raise ValueError(f"workers = {self.workers!r}: threads or processes")
 
@@ -209,7 +229,14 @@ class Station:
         try:
             test = self._test(ctx)
             test.add_output_callbacks(records.append)
+            with self._running_lock:
+                self._running[slot] = test
+                aborted = self.aborted
+            if aborted:
+                raise StationAborted(f"the station was stopped (signal {aborted}) first")
             test.execute(test_start=lambda: ctx.serial)
+        except StationAborted as e:
+            result = SlotResult(slot, ctx.serial, "ABORTED", None, str(e))
         except Exception as e:  # noqa: BLE001 - one slot's crash never stops the others
             result = SlotResult(slot, ctx.serial, "ERROR", None,
                                 f"the slot could not run: {type(e).__name__}: {e}")
@@ -218,6 +245,9 @@ class Station:
                 result = summarise(records[-1], slot, ctx.serial, self.phase_timeout_s)
             else:
                 result = SlotResult(slot, ctx.serial, "ERROR", None, "no test record")
+        finally:
+            with self._running_lock:
+                self._running.pop(slot, None)
         result.wall_s = time.time() - t0
         status.update(slot, state=STATE_OF.get(result.outcome, "error"),
                            finished=time.time(), message=result.message,
@@ -227,6 +257,37 @@ class Station:
             print(f"slot {slot} {ctx.serial}: {result.outcome}{where}: {result.message}",
                   file=self.console, flush=True)
         return result
+
+    def abort(self, signum: int) -> None:
+        """Stop the run (the operator's Ctrl-C or a SIGTERM): every test running here ends
+        ABORTED, with its record written by the output callbacks as for any other outcome;
+        the slots' processes (workers="processes") are told with SIGTERM and do the same; a
+        slot not started yet does not start. Not from a signal handler: aborting_on() calls
+        it from a thread of its own."""
+        with self._running_lock:
+            first = not self.aborted
+            self.aborted = self.aborted or signum
+        if not first:
+            return
+        for proc in self.processes:
+            if proc.pid is not None and proc.is_alive():
+                with contextlib.suppress(ProcessLookupError):
+                    os.kill(proc.pid, signal.SIGTERM)
+        # A test registered here may not have started its executor yet (execute() is on its
+        # way): OpenHTF's abort does nothing then, so each is aborted once it has one, or
+        # until it is gone (a test registered after the flag does not start).
+        aborted: set[int] = set()
+        deadline = time.monotonic() + ABORT_WAIT_S
+        while time.monotonic() < deadline:
+            with self._running_lock:
+                pending = {k: t for k, t in self._running.items() if k not in aborted}
+            if not pending:
+                break
+            for slot, test in pending.items():
+                if getattr(test, "_executor", None) is not None:  # OpenHTF's, once started
+                    test.abort_from_sig_int()
+                    aborted.add(slot)
+            time.sleep(0.005)
 
     def run(self) -> list[SlotResult]:
         """Every slot at once; the results in slot order. With more slots than cores, the
@@ -258,6 +319,8 @@ class Station:
         batch's earlier ones), whatever the slots' outcomes; a record there that cannot be
         read leaves the summary out, says which on stderr, and keeps the run's results."""
         self.summary = self.summary_error = None
+        if self.aborted and not (Path(self.out_dir) / self.batch).is_dir():
+            return None  # stopped before any board had a record: nothing to sum up
         try:
             self.summary = records.write_batch_summary(self.out_dir, self.batch)
         except (records.RecordError, OSError) as e:
@@ -283,7 +346,7 @@ class Station:
         chans = []
         for ctx in self.contexts:
             parent, child = mp.Pipe()
-            proc = mp.Process(target=workers.child_main, args=(self, ctx, child),
+            proc = mp.Process(target=workers.child_main, args=(self, ctx, child, os.getpid()),
                               name=f"bringup-slot{ctx.config.slot}", daemon=True)
             proc.start()
             child.close()
@@ -324,12 +387,71 @@ class Station:
                 for i, r in enumerate(results)]
 
 
+@contextlib.contextmanager
+def aborting_on(station: Station, signals: Sequence[int] = (signal.SIGINT, signal.SIGTERM),
+                announce: Callable[[int], None] | None = None) -> Iterator[None]:
+    """While inside: `signals` abort the station's run (Station.abort). The handler only
+    writes the signal's number to a pipe; a thread of its own does the abort, so that no
+    lock the interrupted code holds (a status update, a pipe to the station, OpenHTF's) is
+    ever asked for by the handler. `announce(signum)` runs once, at the first. Main thread
+    only (signal.signal's rule)."""
+    rfd, wfd = os.pipe()
+
+    def handler(signum: int, _frame: object) -> None:
+        with contextlib.suppress(OSError):
+            os.write(wfd, bytes([signum]))
+
+    def watch() -> None:
+        while True:
+            try:
+                data = os.read(rfd, 1)
+            except OSError:
+                return
+            if not data:
+                return
+            if announce is not None and not station.aborted:
+                announce(data[0])
+            station.abort(data[0])
+
+    watcher = threading.Thread(target=watch, name="station-abort", daemon=True)
+    watcher.start()
+    old = {sig: signal.signal(sig, handler) for sig in signals}
+    try:
+        yield
+    finally:
+        for sig, h in old.items():
+            signal.signal(sig, h)
+        os.close(wfd)  # the watcher reads EOF and ends
+        watcher.join(timeout=5)
+        os.close(rfd)
+
+
 def quiet_openhtf() -> None:
     """OpenHTF's own console output off (the station prints one line per slot)."""
     from openhtf.util import console_output
 
     console_output.CLI_QUIET = True
     logging.getLogger("openhtf").setLevel(logging.CRITICAL)
+    _quiet_phase_termination()
+
+
+def _quiet_phase_termination() -> None:
+    """An aborted test's phase thread ends by OpenHTF raising ThreadTerminationError in it
+    (asynchronously, wherever it is): that is the abort working, not a crash, so its
+    traceback is not printed; any other thread's exception still is."""
+    from openhtf.util.threads import ThreadTerminationError
+
+    previous = threading.excepthook
+    if getattr(previous, "quiet_phase_termination", False):
+        return
+
+    def hook(args: threading.ExceptHookArgs) -> None:
+        if args.exc_type is not None and issubclass(args.exc_type, ThreadTerminationError):
+            return
+        previous(args)
+
+    hook.quiet_phase_termination = True  # type: ignore[attr-defined]
+    threading.excepthook = hook
 
 
 def open_slots(count: int, *, targets: Sequence[str] | None = None,

@@ -10,9 +10,13 @@ process dies ends with ERROR; its view says so.
 
 from __future__ import annotations
 
+import contextlib
 import os
+import signal
+import sys
 import threading
 import time
+import traceback
 from dataclasses import replace
 from multiprocessing.connection import Connection
 from typing import TYPE_CHECKING, Any
@@ -80,8 +84,20 @@ def warm() -> None:
     fig.savefig(io.BytesIO(), format="png", dpi=30)
 
 
-def child_main(station: Station, ctx: SlotContext, conn: Connection) -> None:
-    """The slot's process: run its test, report over `conn`, end."""
+def child_main(station: Station, ctx: SlotContext, conn: Connection,
+               station_pid: int | None = None) -> None:
+    """The slot's process: run its test, report over `conn`, end. It dies with the station
+    (SIGKILL when the station's process is gone, however it went: no slot lives on to write
+    records nobody asked for), and SIGTERM or SIGINT abort its test (an ABORTED record)."""
+    from hil.bringup.station import aborting_on
+    from hil.engine.process import die_with_parent
+
+    die_with_parent(signal.SIGKILL, station_pid)
+    station.processes = []  # the station's, not this process's children
+    # SIGTERM (the station's abort) and SIGINT (a Ctrl-C to the whole group) abort its test;
+    # OpenHTF's own SIGINT handler came with the fork and is replaced. Never left: os._exit.
+    aborting = aborting_on(station, (signal.SIGTERM, signal.SIGINT))
+    aborting.__enter__()
     send_lock = threading.Lock()
     status = StationStatus(len(station.slots), station=station.station)
     for view in ctx.status.snapshot():  # start from the station's view of the slots
@@ -98,10 +114,16 @@ def child_main(station: Station, ctx: SlotContext, conn: Connection) -> None:
     try:
         result = station.run_slot(local)
         result.wall_s = round(result.wall_s, 6)
+        # the record stays here (its callbacks stored it); an aborted one holds the
+        # phase's traceback, which does not pickle, and the station needs only the verdict
         with send_lock:
-            conn.send(("result", result))
-    except BaseException:  # noqa: BLE001 - the station reports the slot as died
+            conn.send(("result", replace(result, record=None)))
+    except BaseException as e:  # noqa: BLE001 - the station reports the slot as died
         code = 1
+        with contextlib.suppress(Exception):
+            print(f"hil bringup: slot {ctx.config.slot}'s process: {type(e).__name__}: {e}",
+                  file=sys.stderr, flush=True)
+            traceback.print_exc(file=sys.stderr)
     finally:
         os._exit(code)  # no atexit, no inherited handlers: the station's process owns those
 
@@ -137,6 +159,8 @@ def serve_child(ctx: SlotContext, proc: BaseProcess, conn: Connection, lock: Fif
         try:
             if not conn.poll(0.5):
                 if not proc.is_alive():
+                    if conn.poll(0):
+                        continue  # it sent its last messages as it ended: read them
                     break
                 if time.monotonic() > end:
                     why = f"did not finish within {deadline_s:g} s and was killed"
@@ -169,4 +193,7 @@ def serve_child(ctx: SlotContext, proc: BaseProcess, conn: Connection, lock: Fif
                             "result; its record may be missing")
         ctx.status.update(ctx.config.slot, state="error", finished=time.time(),
                           message=result.message)
+        if ctx.console is not None:  # the slot's own line never came: say it here
+            print(f"slot {ctx.config.slot} {ctx.serial}: {result.outcome}: {result.message}",
+                  file=ctx.console, flush=True)
     return result

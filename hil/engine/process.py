@@ -204,9 +204,15 @@ class EngineProcess:
         self._buf = bytearray()
         self._pending: list[bytes] = []
         self._stderr: collections.deque[str] = collections.deque(maxlen=60)
+        preexec = child_preexec()
         self.proc = subprocess.Popen(
             argv, stdin=subprocess.PIPE, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
-            bufsize=0, preexec_fn=child_preexec(),
+            bufsize=0, preexec_fn=preexec,
+            # Started from a thread (a bring-up slot's phase): no PR_SET_PDEATHSIG there, so
+            # the engine is tied to its client by its pipes alone (EOF ends it), and it gets a
+            # process group of its own, so that the terminal's Ctrl-C goes to the harness,
+            # which stops its run and closes the engine, and not to the engine mid-phase.
+            process_group=None if preexec is not None else 0,
         )
         self._killed_here = False
         assert self.proc.stdin is not None and self.proc.stdout is not None  # pipes, above
