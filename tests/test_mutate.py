@@ -474,9 +474,15 @@ def test_an_interrupted_run_ends_with_what_it_started(tmp_path):
             time.sleep(0.1)
         os.kill(os.getpid(), signal.SIGINT)
 
-    threading.Thread(target=interrupt_when_started, daemon=True).start()
-    with pytest.raises(KeyboardInterrupt):
-        run.run_tests(ROOT / "build" / "host", [probe], 300, ROOT)
+    # Python's own Ctrl-C handler for the test: another test of this worker may have imported
+    # OpenHTF, whose SIGINT handler raises KeyboardInterrupt only once per process
+    old = signal.signal(signal.SIGINT, signal.default_int_handler)
+    try:
+        threading.Thread(target=interrupt_when_started, daemon=True).start()
+        with pytest.raises(KeyboardInterrupt):
+            run.run_tests(ROOT / "build" / "host", [probe], 300, ROOT)
+    finally:
+        signal.signal(signal.SIGINT, old)
     _assert_gone(int(pid_file.read_text()))
 
 

@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import contextlib
 import os
+import pickle
 import signal
 import sys
 import threading
@@ -114,10 +115,13 @@ def child_main(station: Station, ctx: SlotContext, conn: Connection,
     try:
         result = station.run_slot(local)
         result.wall_s = round(result.wall_s, 6)
-        # the record stays here (its callbacks stored it); an aborted one holds the
-        # phase's traceback, which does not pickle, and the station needs only the verdict
         with send_lock:
-            conn.send(("result", replace(result, record=None)))
+            try:
+                conn.send(("result", result))
+            except (TypeError, pickle.PicklingError):
+                # an aborted test's record holds the phase's traceback, which does not
+                # pickle; the record itself is stored already (its callbacks ran here)
+                conn.send(("result", replace(result, record=None)))
     except BaseException as e:  # noqa: BLE001 - the station reports the slot as died
         code = 1
         with contextlib.suppress(Exception):

@@ -54,7 +54,9 @@ def damaged(data: bytes, rng: random.Random) -> tuple[bytes, str]:
 def sample_recording(path: Path, compression: str = "zstd") -> bytes:
     """A small recording (about 10-20 kB) with every kind of message the readers know, a few of
     each, written to `path`; its bytes."""
+    from hil import pins
     from hil.capture.recorder import Recorder
+    from protocol.directions import REPLY, REQUEST
     from protocol.nodes import mc as cmds
     from protocol.packet import Packet
 
@@ -63,12 +65,12 @@ def sample_recording(path: Path, compression: str = "zstd") -> bytes:
     rec.declare_bus("uart1", node="mc")
     t = 0
     for k in range(12):
-        rec.raw("uart1", "request", t, cmds.ReadSpeed().packet("1").encode())
+        rec.raw("uart1", REQUEST, t, cmds.ReadSpeed().packet("1").encode())
         t += 1_000_000
         # a stray byte after each reply: the decoder's error channel too
         reply = Packet(ord("1"), ord("V"), bytes([k, 1])).encode()
-        rec.raw("uart1", "reply", t, reply + b"\x00")
-        rec.pin(t, "mc1", "LED1", k & 1)
+        rec.raw("uart1", REPLY, t, reply + b"\x00")
+        rec.pin(t, "mc1", pins.LED1, k & 1)
         rec.pwm(t, "mc1", 0.25 * (k % 4))
         rec.plant(t, "mc1", speed_mm_s=10.0 * k)
         t += 1_000_000
