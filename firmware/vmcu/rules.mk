@@ -51,8 +51,12 @@ VMCU_NODE_LDFLAGS := -shared -Wl,--version-script=$(CURDIR)/vmcu/node.map
 # charged as one).
 VMCU_ACCESS_FLAGS := -fsanitize=thread --param=tsan-instrument-func-entry-exit=0 \
                      --param=tsan-distinguish-volatile=1 -fno-tree-vectorize
+# A division by zero is defined on the dsPIC: the math error trap, which the point compiler's
+# check in front of every divide models (docs/vmcu.md "Traps"); UBSan's own check would
+# abort the program before it, so the firmware is built without that one check.
 ifeq ($(SAN),1)
-VMCU_FW_SANFLAGS := -fsanitize=undefined -fno-sanitize-recover=all -fno-omit-frame-pointer
+VMCU_FW_SANFLAGS := -fsanitize=undefined -fno-sanitize=integer-divide-by-zero \
+                    -fno-sanitize-recover=all -fno-omit-frame-pointer
 endif
 VMCU_POINT_FLAGS := -fsanitize-coverage=trace-pc $(VMCU_ACCESS_FLAGS)
 VMCU_POINTS := vmcu/tools/points.py
