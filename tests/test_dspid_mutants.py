@@ -42,7 +42,11 @@ def test_dspid_measures_a_steady_speed_without_outliers_in_the_timed_mode():
 
 def test_a_capture_isr_below_the_heartbeat_tears_the_speed_window(mutants, monkeypatch):
     monkeypatch.setenv("HIL_BUILD", str(mutants["capture_priority_1"]))
-    assert _outliers(arrival.speed_samples()) >= 10
+    # the real firmware has none (above) in every interleaving; the mutant 72 in the default
+    # one, 8-10 where HIL_ARRIVAL's jitter moves the heartbeats (seeds 1-3 of scripts/test.sh)
+    outliers = _outliers(arrival.speed_samples())
+    print(f"{outliers} torn speed windows")
+    assert outliers >= 3
     # the zero-time mode cannot see it: nothing preempts the capture ISR there
     assert _outliers(arrival.speed_samples(timing="zero")) == 0
 
