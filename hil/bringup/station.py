@@ -348,7 +348,13 @@ class Station:
             parent, child = mp.Pipe()
             proc = mp.Process(target=workers.child_main, args=(self, ctx, child, os.getpid()),
                               name=f"bringup-slot{ctx.config.slot}", daemon=True)
-            proc.start()
+            # The child starts with SIGTERM and SIGINT blocked, and unblocks them once its
+            # handlers are in place: an abort sent at once is held, not its death.
+            blocked = signal.pthread_sigmask(signal.SIG_BLOCK, workers.ABORT_SIGNALS)
+            try:
+                proc.start()
+            finally:
+                signal.pthread_sigmask(signal.SIG_SETMASK, blocked)
             child.close()
             chans.append((ctx, proc, parent))
         self.processes = [c[1] for c in chans]

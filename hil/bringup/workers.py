@@ -30,6 +30,9 @@ if TYPE_CHECKING:
 
     from hil.bringup.station import SlotResult, Station
 
+# What aborts a slot's process (the station's SIGTERM, a Ctrl-C to the whole group).
+ABORT_SIGNALS = (signal.SIGTERM, signal.SIGINT)
+
 VIEW_FIELDS = ("state", "serial", "phase", "started", "finished", "measurements", "message")
 
 
@@ -97,8 +100,9 @@ def child_main(station: Station, ctx: SlotContext, conn: Connection,
     station.processes = []  # the station's, not this process's children
     # SIGTERM (the station's abort) and SIGINT (a Ctrl-C to the whole group) abort its test;
     # OpenHTF's own SIGINT handler came with the fork and is replaced. Never left: os._exit.
-    aborting = aborting_on(station, (signal.SIGTERM, signal.SIGINT))
+    aborting = aborting_on(station, ABORT_SIGNALS)
     aborting.__enter__()
+    signal.pthread_sigmask(signal.SIG_UNBLOCK, ABORT_SIGNALS)  # blocked across the fork
     send_lock = threading.Lock()
     status = StationStatus(len(station.slots), station=station.station)
     for view in ctx.status.snapshot():  # start from the station's view of the slots
