@@ -23,7 +23,7 @@ import time
 from pathlib import Path
 
 from hil import locations
-from hil.cli_types import non_negative_int, out_folder_problem, positive_int
+from hil.cli_types import non_negative_int, out_folder_problem, positive_int, positive_seconds
 from hil.mutate import build, equivalents, report, run, sites
 from hil.mutate.operators import OPERATORS
 from hil.schemas import nearest
@@ -53,16 +53,6 @@ def _fraction(text: str) -> float:
     return x
 
 
-def _seconds(text: str) -> float:
-    try:
-        x = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"{text!r} is not a number of seconds") from None
-    if x <= 0:
-        raise argparse.ArgumentTypeError(f"{x} is not allowed: give seconds > 0")
-    return x
-
-
 def add_parser(subparsers) -> argparse.ArgumentParser:
     """Register `mutate` on the `hil` command's subparsers."""
     p = subparsers.add_parser("mutate", help="mutation score of the firmware under a test "
@@ -88,7 +78,7 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
                    help="at most N mutants, drawn reproducibly with --seed (default: all)")
     p.add_argument("--jobs", type=positive_int, default=1,
                    help="mutants built and tested at once (default 1)")
-    p.add_argument("--timeout", type=_seconds, metavar="S",
+    p.add_argument("--timeout", type=positive_seconds, metavar="S",
                    help=f"per-mutant test timeout, counted as killed (default "
                    f"{run.TIMEOUT_FACTOR:g} x the unmutated run + {run.TIMEOUT_MARGIN_S:g} s)")
     p.add_argument("--out", type=Path, default=OUT,
